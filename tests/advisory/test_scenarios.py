@@ -91,6 +91,22 @@ def test_facts_from_a_hand_window():
     assert "rop_drop" not in facts  # no ROP track: unknown, not derived
 
 
+def test_hole_fill_is_not_read_as_losses():
+    """Drilling 8.5-in hole at 100 m/h takes (πD²/4 − steel displacement)·ROP of mud from the
+    returns and the pits (Bourgoyne et al. 1986, §4.2 volume balance): 0.9 L/s, 3 % of a
+    30 L/s flow, 1.0 m³ over the window. Neither is evidence of losses; 1 m³ lost besides is."""
+    t = np.arange(0.0, 1200.0, 2.0)
+    d, rop = 0.2159, 100 / 3600
+    fill = (np.pi / 4 * d ** 2 - Context().pipe_displacement_m3_per_m) * rop
+    tracks = {"flow_in": np.full(t.size, 0.03), "flow_out": np.full(t.size, 0.03 - fill),
+              "pit_volume": 80.0 - fill * t, "rop": np.full(t.size, rop)}
+    facts = derive_facts(Window(t, tracks, Context(bit_diameter_m=d)))
+    assert facts["pit_loss"].cf == 0.0 and facts["flow_out_minus_in_low"].cf <= 0.0
+    assert facts["flow_out_minus_in_low"].value == pytest.approx(0.0, abs=1e-12)
+    lost = tracks | {"pit_volume": tracks["pit_volume"] - 1.0 / 1200.0 * t}
+    assert derive_facts(Window(t, lost, Context(bit_diameter_m=d)))["pit_loss"].cf > 0.0
+
+
 def test_window_refuses_bad_tracks():
     t = np.arange(12.0)
     with pytest.raises(ValueError, match=r"'pit_volume' = nan at t = 3 s"):

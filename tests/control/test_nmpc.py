@@ -117,6 +117,28 @@ def test_failed_solves_use_the_shifted_plan_then_hold(model, caplog):
     assert sum("forced failure" in r.message for r in caplog.records) == 6
 
 
+def test_a_failed_warm_solve_is_tried_again_from_the_state_held(model):
+    """A warm start from a bad linearisation point (the shifted plan) fails; the same step
+    solves again from the measured state held over the horizon, and that plan is used."""
+    nmpc = NMPC(model, Limits(), replace(OPTIONS, horizon=5), u_start=START)
+    q0 = model.steady_state(*START, depth_m=DEPTH0)
+    nmpc.step(q0, DEPTH0 + 30.0)
+    real, guesses = nmpc.solver.solve, []
+
+    def fail_when_warm(w, lbw, ubw, p, lam, first):
+        guesses.append((w.copy(), lam))
+        return Result(w, None, False, "forced failure", 1) if len(guesses) == 1 else real(w, lbw, ubw, p, lam, first)
+
+    nmpc.solver.solve = fail_when_warm
+    plan = nmpc.step(q0, DEPTH0 + 30.0)
+    assert plan.fallback is None and plan.status == "ok"
+    assert len(guesses) == 2 and guesses[1][1] is None
+    retry = guesses[1][0]
+    np.testing.assert_array_equal(retry, nmpc.ocp.initial_guess(retry[:nmpc.ocp.nx]))
+    s = nmpc.stats
+    assert (s.steps, s.solved, s.failed, s.retried) == (2, 2, 0, 1)
+
+
 def test_late_solve_is_rejected_and_counted(model):
     nmpc = NMPC(model, Limits(), replace(OPTIONS, horizon=5, deadline_s=1e-9), u_start=START)
     plan = nmpc.step(model.steady_state(*START, depth_m=DEPTH0), DEPTH0 + 30.0)

@@ -27,7 +27,6 @@ from .engine import Fact
 
 DERIVED_TRACKS: dict[str, tuple[str, str]] = {
     "downhole_wob": ("N", "weight on bit at the bit (MWD, or the model)"),
-    "suction_solids_fraction": ("1", "drilled-solids volume fraction in the suction pit (sensor)"),
     "sce_efficiency": ("1", "solids-control efficiency estimate (physics.solids)"),
     "compensator_stroke": ("m", "heave-compensator stroke, hook minus rig position"),
 }
@@ -215,20 +214,33 @@ def _fluctuation(x: np.ndarray) -> float | None:
     return float(np.percentile(x, 95) - np.percentile(x, 5)) / (2 * m) if m > 0 else None
 
 
+def _hole_fill(w: Window) -> np.ndarray:
+    """Mud that fills the new hole [m³/s]: (πD²/4 − steel displacement)·ROP; zero when the
+    bit diameter or ROP is unknown."""
+    d = w.bit_diameter_m
+    if d is None or not w.has("rop"):
+        return np.zeros(w.t_s.size)
+    return (math.pi / 4 * d ** 2 - w.context.pipe_displacement_m3_per_m) * np.maximum(w["rop"], 0.0)
+
+
 def _flow_balance(w: Window) -> float | None:
+    """(flow out − expected)/flow in, last third; expected: flow in less the hole fill."""
     if not w.has("flow_in", "flow_out"):
         return None
     qin = w["flow_in"]
     if np.median(qin) <= 0:
         return None
-    _, b = _thirds((w["flow_out"] - qin) / np.maximum(qin, 1e-6))
+    _, b = _thirds((w["flow_out"] - qin + _hole_fill(w)) / np.maximum(qin, 1e-6))
     return b
 
 
 def _pit_change(w: Window) -> float | None:
+    """Pit-volume change from the first to the last third [m³], the hole fill added back."""
     if not w.has("pit_volume"):
         return None
-    a, b = _thirds(w["pit_volume"])
+    fill = _hole_fill(w)
+    drained = np.concatenate([[0.0], np.cumsum(0.5 * (fill[1:] + fill[:-1]) * np.diff(w.t_s))])
+    a, b = _thirds(w["pit_volume"] + drained)
     return b - a
 
 
@@ -399,12 +411,12 @@ FACTS: dict[str, FactSpec] = {s.name: s for s in (
     FactSpec("spp_rise", "standpipe-pressure rise", "1", 0.05, 0.2, lambda w: _change(w, "standpipe_pressure"),
              against=0.0),
     FactSpec("flow_steady", "flow-in change", "1", 0.05, 0.02, _flow_change, against=0.2),
-    FactSpec("flow_out_minus_in_high", "(flow out − in)/in, last third", "1", 0.03, 0.12, _flow_balance, against=0.0),
-    FactSpec("flow_out_minus_in_low", "(flow in − out)/in, last third", "1", 0.05, 0.2,
+    FactSpec("flow_out_minus_in_high", "(flow out − in + hole fill)/in, last third", "1", 0.03, 0.12, _flow_balance, against=0.0),
+    FactSpec("flow_out_minus_in_low", "(flow in − out − hole fill)/in, last third", "1", 0.05, 0.2,
              lambda w: _neg(_flow_balance(w)),
              against=0.0),
-    FactSpec("pit_gain", "pit-volume gain", "m^3", 0.3, 1.6, _pit_change),
-    FactSpec("pit_loss", "pit-volume loss", "m^3", 0.3, 1.6, lambda w: _neg(_pit_change(w))),
+    FactSpec("pit_gain", "pit-volume gain beyond the hole fill", "m^3", 0.3, 1.6, _pit_change),
+    FactSpec("pit_loss", "pit-volume loss beyond the hole fill", "m^3", 0.3, 1.6, lambda w: _neg(_pit_change(w))),
     FactSpec("pumps_cycling", "flow-in range / max (pumps off/on)", "1", 0.3, 0.8, _pumps_cycling),
     FactSpec("torque_fluctuation_high", "surface-torque std/mean", "1", 0.1, 0.3, lambda w: _cv(w, "surface_torque"),
              against=0.03),

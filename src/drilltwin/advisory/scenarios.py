@@ -102,13 +102,18 @@ def _smooth_step(t: np.ndarray, t0: float, width: float) -> np.ndarray:
 
 
 def _drilling(t: np.ndarray, **over) -> dict[str, np.ndarray]:
-    """Steady on-bottom drilling at typical values (8.5-in hole, 2000 m), overridable."""
+    """Steady on-bottom drilling at typical values (8.5-in hole, 2000 m), overridable; the
+    flow out and pit volume given are before the hole fill, which is taken from them."""
     n = t.size
     base = {"wob": 150e3, "rotary_speed": 15.0, "rop": 20 / 3600, "surface_torque": 12e3,
             "standpipe_pressure": 20e6, "flow_in": 0.032, "flow_out": 0.032, "pit_volume": 80.0,
             "mud_density_in": 1200.0, "gamma_ray": 80.0, "mud_temperature_out": 55.0}
     base.update(over)
     tracks = {k: np.broadcast_to(np.asarray(v, dtype=float), (n,)).copy() for k, v in base.items()}
+    # the new hole takes its volume of mud from the returns and the pits (on top of any event)
+    fill = (AREA - Context().pipe_displacement_m3_per_m) * np.maximum(tracks["rop"], 0.0)
+    tracks["flow_out"] -= fill
+    tracks["pit_volume"] -= np.concatenate([[0.0], np.cumsum(0.5 * (fill[1:] + fill[:-1]) * np.diff(t))])
     tracks["hole_depth"] = 2000.0 + np.concatenate([[0.0], np.cumsum(tracks["rop"][1:] * np.diff(t))])
     tracks["bit_depth"] = tracks["hole_depth"].copy()
     return tracks

@@ -135,7 +135,9 @@ def _summary_rows(summary: dict) -> dict[str, object]:
         "stick-slip time (s)": summary["stick_slip_s"],
         "set points accepted (written)": summary["accepted"], "set points refused": summary["refused"],
         "set-point changes": summary["changes"],
-        "alarms": "; ".join(summary["alarms"]) or "none", "feed gaps": summary["feed_gaps"],
+        "alarms": "; ".join(summary["alarms"]) or "none",
+        "advisories raised": ", ".join(f"{code} ×{n}" for code, n in sorted(summary["advisories"].items())) or "none",
+        "feed gaps": summary["feed_gaps"],
         "latency p99, frame to set point written (ms)": "n/a" if lat is None else lat * 1e3,
         "last ε estimate (MPa)": "n/a" if eps is None else eps / 1e6,
     }

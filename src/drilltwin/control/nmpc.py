@@ -9,11 +9,13 @@ shorter than the string's dynamics. Here, following its conclusions:
 * transcription: direct multiple shooting, one RK4 map (several sub-steps) per 0.1-s interval,
   horizon 50 intervals = 5 s > the ~3.8-s torsional period;
 * stage variables z_k = (q_k, u_{k−1}) / scales (the applied input is a state, so that rate
-  limits are stage constraints) and v_k = (W0, Ω0, four slacks);
+  limits are stage constraints) and v_k = (W0, Ω0, one slack);
 * cost, per stage: depth tracking ((r − ΔU)/stand)² + energy (MSI/MSI_ref)² (or MSE) of
   steady drilling at the commanded set point + vibration (the bit's departure from that
   steady drilling) + move suppression (Δu/(rate·dt))², all least squares, plus an exact L1
-  penalty ρ·Σ slacks. The energy term is taken at the set point, not from the predicted
+  penalty ρ·s on the one slack per stage, shared by the four soft constraints (each scaled to
+  its own unit, so s is the largest scaled violation: an exact penalty all the same, and a
+  stage of 3 rather than 6 inputs makes the QP about a third cheaper). The energy term is taken at the set point, not from the predicted
   bit state: the instantaneous MSI ∝ 1/ROP² makes the QP ill-conditioned (hpipm failed)
   whenever an estimate puts the ROP near zero;
 * constraints: input bounds and rate limits (hard, linear), bit speed between a floor and a
@@ -25,8 +27,10 @@ Solvers (`NMPCOptions.solver`): "rti" (default: one Gauss–Newton SQP step per 
 with a short merit line search, the QP by `casadi.conic`, hpipm by default; the functions
 compiled with gcc and cached), "ipopt" and "fatrop" (warm started from the shifted solution,
 or plain with warm_start=False). benchmarks/bench_nmpc.py compares them on the same states.
-Every step is timed; a failed solve or one past its deadline falls back to the shifted
-previous plan, then to a safe hold (`NMPC.safe_point`, e.g. the static optimum, approached at
+Every step is timed. A warm-started solve that fails (the shifted plan can be a bad
+linearisation point when the estimate jumps: gaps and Jacobians of 1e8 and more) is tried
+again in the same step from the measured state held over the horizon (counted as retried).
+A failed solve or one past its deadline falls back to the shifted previous plan, then to a safe hold (`NMPC.safe_point`, e.g. the static optimum, approached at
 the rate limits), and is counted in `NMPC.stats` and logged. After `restart_after` failures
 in a row the next solve starts afresh from the state.
 
@@ -39,6 +43,8 @@ in a row the next solve starts afresh from the state.
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import logging
 import math
 import time
@@ -54,8 +60,8 @@ from .ocp_model import I_DEPTH, I_ROP, I_SPEED, ControlModel, Rock
 log = logging.getLogger(__name__)
 
 NU_INPUT = 2
-N_SLACK = 4
-SLACK_SCALES = (1.0, 1.0, 1e-3, 1e3)  # bit speed floor/ceiling [rad/s], depth of cut [m], torque [N·m]
+N_SLACK = 1
+SOFT_SCALES = (1.0, 1.0, 1e-3, 1e3)  # one slack unit: bit speed floor/ceiling [rad/s], depth of cut [m], torque [N·m]
 VIB_SPEED, VIB_ROP = 10.0, 0.05  # [rad/s], [m/s]: scales of the vibration residuals
 
 
@@ -198,13 +204,15 @@ class Plan:
 @dataclass
 class NMPCStats:
     """Counts over the NMPC's life: steps, solved (accepted), failed (solver failure or
-    non-finite result), late (over the deadline), shifted/held (fallbacks used), and every
+    non-finite result, after the retry), late (over the deadline), retried (warm solves that
+    failed and were tried again from the state), shifted/held (fallbacks used), and every
     step's wall-clock and process CPU time [s] (on a loaded machine wall > CPU)."""
 
     steps: int = 0
     solved: int = 0
     failed: int = 0
     late: int = 0
+    retried: int = 0
     shifted: int = 0
     held: int = 0
     solve_times_s: list[float] = field(default_factory=list)
@@ -243,7 +251,7 @@ class OCP:
         self.nx = model.nq + NU_INPUT
         self.nu = NU_INPUT + N_SLACK
         self.sx = np.concatenate([model.scale_q, model.scale_u])
-        self.su = np.concatenate([model.scale_u, SLACK_SCALES])
+        self.su = np.concatenate([model.scale_u, np.ones(N_SLACK)])
         self._build_stage()
         self._build_nlp()
 
@@ -259,10 +267,10 @@ class OCP:
         y = dict(zip(m.outputs.name_out(), m.outputs(q, u, rock)))
         du = (u - u_prev) / (lim.rates() * dt)
         h = ca.vertcat(du,
-                       (q[I_SPEED] - lim.bit_speed_min_rad_s) / SLACK_SCALES[0] + s[0],
-                       (lim.bit_speed_max_rad_s - q[I_SPEED]) / SLACK_SCALES[1] + s[1],
-                       (lim.doc_max_m - y["doc_per_blade_m"]) / SLACK_SCALES[2] + s[2],
-                       (lim.torque_max_nm - y["surface_torque_nm"]) / SLACK_SCALES[3] + s[3])
+                       (q[I_SPEED] - lim.bit_speed_min_rad_s) / SOFT_SCALES[0] + s[0],
+                       (lim.bit_speed_max_rad_s - q[I_SPEED]) / SOFT_SCALES[1] + s[0],
+                       (lim.doc_max_m - y["doc_per_blade_m"]) / SOFT_SCALES[2] + s[0],
+                       (lim.torque_max_nm - y["surface_torque_nm"]) / SOFT_SCALES[3] + s[0])
         self.h_lb = np.array([-1.0, -1.0, 0, 0, 0, 0])
         self.h_ub = np.array([1.0, 1.0, np.inf, np.inf, np.inf, np.inf])
         kind = 0 if wt.energy_kind == "mse" else 1
@@ -409,9 +417,12 @@ class NMPC:
     def step(self, q_hat: np.ndarray, target_depth_m: float, rock: Rock | None = None) -> Plan:
         """Plan from the estimated control state q_hat (see `ocp_model`) toward the target
         bit depth [m] with the rock parameters (default: the model's). solve_time_s covers
-        all of this call's work except logging."""
+        all of this call's work except logging. Python's garbage collector is held off while
+        the solver runs: a collection of the whole program's objects (tens of ms) would land
+        in the solve's deadline; it runs between steps instead, in the control period's slack."""
         t0, c0 = time.perf_counter(), time.process_time()
-        res, q_hat = self._solve(q_hat, target_depth_m, rock, shift=not self._fresh)
+        with _collector_paused():
+            res, q_hat = self._solve(q_hat, target_depth_m, rock, shift=not self._fresh)
         self._fresh = False
         ocp, st = self.ocp, self.stats
         ok = res.ok and bool(np.all(np.isfinite(res.w)))
@@ -473,7 +484,11 @@ class NMPC:
             guess = ocp.initial_guess(z0)
         guess[:ocp.nx] = z0
         lbw, ubw = ocp.bounds(z0)
-        return self.solver.solve(guess, lbw, ubw, p, lam, first=self._w is None), q_hat
+        res = self.solver.solve(guess, lbw, ubw, p, lam, first=self._w is None)
+        if not res.ok and warm:  # the shifted plan is a bad linearisation point: try from the state held
+            self.stats.retried += 1
+            res = self.solver.solve(ocp.initial_guess(z0), lbw, ubw, p, None, first=False)
+        return res, q_hat
 
     def _fallback(self) -> tuple[np.ndarray, str]:
         self._since_plan += 1
@@ -484,6 +499,18 @@ class NMPC:
         self.stats.held += 1
         target = self._u_prev if self.safe_point is None else np.asarray(self.safe_point, float)
         return self.limits.clip_input(target, self._u_prev, self.model.dt_s), "hold"
+
+
+@contextlib.contextmanager
+def _collector_paused():
+    """Python's cyclic garbage collector off for the body (as it was after)."""
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
 
 
 def _shift(vec: np.ndarray, block: int, tail: int) -> np.ndarray:

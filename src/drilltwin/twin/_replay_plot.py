@@ -1,5 +1,6 @@
-"""The replay figure: ROP, MSE, rock strength and the E–S friction-line slope against depth over
-the whole interval (matplotlib PNG; display units m/h, MPa, depth in m downward)."""
+"""The replay figure: ROP, MSE, rock strength, the E–S friction-line slope and the pressure
+window (dc-exponent pore and fracture pressure, ECD) against depth over the whole interval
+(matplotlib PNG; display units m/h, MPa, specific gravity, depth in m downward)."""
 
 from __future__ import annotations
 
@@ -15,6 +16,8 @@ import numpy as np  # noqa: E402
 from ..io.store import Store  # noqa: E402
 
 MPA = 1e6
+SG = 1000.0
+"""kg/m³ per unit of specific gravity."""
 
 
 def _track(store: Store, well: str, name: str) -> tuple[np.ndarray, np.ndarray]:
@@ -26,9 +29,9 @@ def _track(store: Store, well: str, name: str) -> tuple[np.ndarray, np.ndarray]:
 
 
 def plot_replay(store: Store, well: str, rock: Sequence, path: Path, title: str) -> Path:
-    """Four depth tracks (ROP; MSE and HMSE; rock strength: E–S bounds per window, ε with ζ, the
-    EKF's ε; the friction-line slope μγ per window)."""
-    fig, ax = plt.subplots(1, 4, figsize=(15, 10), sharey=True)
+    """Five depth tracks (ROP; MSE and HMSE; rock strength: E–S bounds per window, ε with ζ, the
+    EKF's ε; the friction-line slope μγ per window; pore, fracture and ECD densities)."""
+    fig, ax = plt.subplots(1, 5, figsize=(18, 10), sharey=True)
     depth, rop = _track(store, well, "rop")
     ax[0].plot(rop * 3600, depth, lw=0.5)
     ax[0].set_xlabel("ROP [m/h]")
@@ -54,6 +57,14 @@ def plot_replay(store: Store, well: str, rock: Sequence, path: Path, title: str)
     for w in rock:
         ax[3].plot([w.mu_gamma] * 2, [w.top_m, w.base_m], color="k", lw=2)
     ax[3].set_xlabel("friction-line slope μγ [-] per window")
+    for name, colour, label in (("pore_density", "tab:blue", "pore (Eaton, dc)"),
+                                ("fracture_density", "tab:red", "fracture (Eaton 1969)"), ("ecd", "k", "ECD")):
+        d, v = _track(store, well, name)
+        if v.size:
+            ax[4].plot(v / SG, d, color=colour, lw=0.6, label=label)
+    ax[4].set_xlabel("equivalent density [sg], shale only\n(dc answers to lithology too:\nan indicator)")
+    if ax[4].lines:
+        ax[4].legend(loc="lower right")
     ax[0].set_ylabel("hole depth [m MD]")
     ax[0].invert_yaxis()
     for a in ax:

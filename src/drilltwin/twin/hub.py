@@ -42,17 +42,18 @@ from ..io.channels import CHANNELS, Channel, Frame
 from ..physics._checks import require_between, require_finite, require_nonnegative
 from ..sim.stability_map import StabilityMap
 from ._hub_buffers import DepthBinner, Ring
+from .well_ops import WELL_OPS_TRACKS
 
 _INF = math.inf
 
-DERIVED: dict[str, Channel] = {c.name: c for c in (
+DERIVED: dict[str, Channel] = {**{c.name: c for c in (
     Channel("mse", "Pa", "mechanical specific energy (Teale)", 0.0, _INF),
     Channel("hmse", "Pa", "hydro-mechanical specific energy", 0.0, _INF),
     Channel("msi", "Pa*s/m", "mechanical specific impulse MSE/ROP", 0.0, _INF),
     Channel("epsilon", "Pa", "rock-strength estimate: intrinsic specific energy ε", 0.0, _INF),
     Channel("epsilon_low", "Pa", "lower end of the ε confidence interval", 0.0, _INF),
     Channel("epsilon_high", "Pa", "upper end of the ε confidence interval", 0.0, _INF),
-)}
+)}, **WELL_OPS_TRACKS}
 """Tracks the runtime derives from the frames (the `derived` argument of publish_frame)."""
 
 SETPOINTS: dict[str, Channel] = {c.name: c for c in (

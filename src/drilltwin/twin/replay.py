@@ -38,6 +38,7 @@ from ..io.wits0 import ParseReport, parse_lines, read_capture_lines
 from ..io.witsml import read_witsml
 from .hub import TwinHub
 from .runtime import Twin, TwinSettings, TwinSummary
+from .well_ops import WELL_OPS_TRACKS
 
 REPLAY_FLUSH_FRAMES = 2000
 """Frames per store flush in a replay (a live feed flushes more often, see TwinSettings)."""
@@ -45,7 +46,7 @@ FORMATS = ("auto", "wits0", "witsml", "csv", "las")
 _SUFFIXES = {".wits": "wits0", ".wits0": "wits0", ".xml": "witsml", ".csv": "csv", ".las": "las"}
 ES_CHANNELS = ("hole_depth", "wob", "surface_torque", "rop", "rotary_speed")
 TRACK_COLUMNS = ("hole_depth", "rop", "wob", "rotary_speed", "surface_torque", "mse", "hmse", "msi",
-                 "depth_of_cut", "epsilon", "epsilon_low", "epsilon_high")
+                 "depth_of_cut", "epsilon", "epsilon_low", "epsilon_high", *WELL_OPS_TRACKS)
 
 
 @dataclass(frozen=True)

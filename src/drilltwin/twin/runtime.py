@@ -5,6 +5,8 @@ control system (see /work/shared/DESIGN.md, "Data flow").
       → store (batched: `flush_every` frames or `flush_period_s`; acknowledged samples counted;
         while engaged a due flush waits for the end of the next control step)
       → derived tracks (MSE, HMSE, MSI, depth of cut, stick-slip swing: twin.derived)
+      → well operations (pore pressure, ECD, kick detection, solids, surge/swab, heave and the
+        expert-system advisor: twin.well_ops), tracks and advisories
       → estimator (ε, σ, μ, wear flat: estimate.ekf.RockBitEKF, one estimate per window)
       → controller (every `control_period_s`: twin._controller, static optimiser by default)
       → safety envelope (control.envelope: limits, ramps, watchdog, driller override)
@@ -59,6 +61,8 @@ from ._controller import Controller, Proposal
 from .derived import PRODUCER, TRACKS, DerivedSettings, DerivedTracks, StickSlipMonitor
 from .hub import DERIVED as HUB_DERIVED
 from .hub import Actions, Advisory, ControllerState, TwinHub
+from .well_ops import PRODUCER as WELL_OPS_PRODUCER
+from .well_ops import WELL_OPS_TRACKS, WellOps
 
 log = logging.getLogger(__name__)
 
@@ -155,8 +159,8 @@ class TwinSummary:
     """What the twin did: frames ingested and skipped (by reason), samples acknowledged by the
     store, metres drilled and mean ROP [m/s] over the process time between the first and last
     frame [s], stick-slip time [s], proposals and how many were accepted (written), refused and
-    changed the set point, alarms (messages), feed gaps, latency from frame arrival to the
-    set point written [wall s], the last ε estimate [Pa]."""
+    changed the set point, alarms (messages), advisories raised (count per code), feed gaps,
+    latency from frame arrival to the set point written [wall s], the last ε estimate [Pa]."""
 
     well: str
     frames: int
@@ -171,6 +175,7 @@ class TwinSummary:
     refused: int
     changes: int
     alarms: list[str]
+    advisories: dict[str, int]
     feed_gaps: int
     latency_p50_s: float | None
     latency_p99_s: float | None
@@ -199,6 +204,7 @@ class _Track:
     skipped: Counter = field(default_factory=Counter)
     latencies: list[float] = field(default_factory=list)
     alarms: list[str] = field(default_factory=list)
+    advisories: Counter = field(default_factory=Counter)
 
 
 class Twin:
@@ -210,6 +216,7 @@ class Twin:
     nothing is written); controller: the auto-driller (None: none); limits: the envelope's
     (default from the scenario); estimator, stick_slip: default from the scenario's case (None:
     none); derived: settings of the derived tracks (default: the scenario's bit diameter);
+    well_ops: the well-operations tracks and advisories (default: from the scenario; None: none);
     clock: the process clock [s]; on_flush(acknowledged_total, last_index): called after each
     flush.
     """
@@ -218,6 +225,7 @@ class Twin:
                  rig: RigLink | None = None, controller: Controller | None = None,
                  limits: EnvelopeLimits | None = None, estimator: RockBitEKF | None | str = "default",
                  stick_slip: StickSlipMonitor | None | str = "default", derived: DerivedSettings | None = None,
+                 well_ops: WellOps | None | str = "default",
                  clock: Callable[[], float] = time.time, on_flush: Callable[[int, float | None], None] | None = None):
         case = None if scenario is None else build_case(scenario)
         if limits is None and case is not None:
@@ -236,6 +244,7 @@ class Twin:
         if derived is None:
             derived = DerivedSettings() if case is None else DerivedSettings(bit_diameter_m=2 * case.bit.radius_m)
         self.derived = DerivedTracks(derived)
+        self.well_ops = WellOps(scenario) if well_ops == "default" else well_ops
         self.envelope: SafetyEnvelope | None = None
         self.engaged = False
         self.estimate: Estimate | None = None
@@ -263,6 +272,9 @@ class Twin:
             self.store.define_channel(c.name, c.unit, PRODUCER, c.description, c.low, c.high)
         for name, text in ESTIMATE_TRACKS.items():
             self.store.define_channel(name, "Pa", "drilltwin.estimate.ekf", text, 0.0, math.inf)
+        if self.well_ops is not None:
+            for c in WELL_OPS_TRACKS.values():
+                self.store.define_channel(c.name, c.unit, WELL_OPS_PRODUCER, c.description, c.low, c.high)
 
     # --- life -------------------------------------------------------------------------------
     async def start(self) -> None:
@@ -321,12 +333,15 @@ class Twin:
         if swing is not None:
             derived["bit_speed_swing"] = swing
         derived |= self._estimate_tracks(frame)
+        notices = self._well_ops(frame, derived)
         try:
             self.store.append(self.well, [Frame(frame.time_s, frame.values | derived, frame.source)])
         except (ValueError, KeyError) as exc:
             track.skipped["refused by the store"] += 1
             self.advise("warning", "BAD_FRAME", f"frame at {frame.time_s:.6g} s not stored: {exc}", 1.0)
             return
+        for n in notices:
+            self.advise(n.severity, n.code, n.message, n.certainty, n.why)
         self.hub.publish_frame(self.well, frame, {k: v for k, v in derived.items() if k in HUB_DERIVED})
         self.frames += 1
         self._note_depth(frame)
@@ -369,6 +384,19 @@ class Twin:
                         ((f"torque range over the last {monitor.window_s:.3g} s; first torsional period "
                           f"{monitor.period_s:.3g} s"), "sparse torque samples underestimate the swing"))
         return swing
+
+    def _well_ops(self, frame: Frame, derived: dict[str, float]) -> list:
+        """Adds the well-operations tracks to `derived`; their notices, to publish once stored."""
+        if self.well_ops is None:
+            return []
+        try:
+            update = self.well_ops.update(frame, derived)
+        except ValueError as exc:
+            self._track.skipped["well operations refused the frame"] += 1
+            log.warning("well operations: %s", exc)
+            return []
+        derived |= update.tracks
+        return update.notices
 
     def _estimate_tracks(self, frame: Frame) -> dict[str, float]:
         """The estimator's ε and interval [Pa] when this frame closes a window; {} otherwise."""
@@ -413,6 +441,7 @@ class Twin:
         now = self.clock()
         self.store.add_advisory(self.well, StoredAdvisory(now, severity, code, message, certainty))
         self.hub.publish_advisory(self.well, Advisory(now, severity, code, message, certainty, why))
+        self._track.advisories[code] += 1
         if severity == "alarm":
             self._track.alarms.append(f"{code}: {message}")
         log.log(logging.WARNING if severity != "info" else logging.INFO, "%s %s: %s", severity, code, message)
@@ -621,6 +650,15 @@ class Twin:
         """Wall time from the arrival of a frame to its set point written [s], per write."""
         return list(self._track.latencies)
 
+    def _well_ops_skipped(self) -> Counter:
+        ops = self.well_ops
+        if ops is None:
+            return Counter()
+        kick = Counter() if ops.kick is None else Counter({f"kick detector restarted: {k}": n
+                                                           for k, n in ops.kick.restarts.items()})
+        pore = Counter({f"pore pressure: {k}": n for k, n in ops.pore.refusals.items()})
+        return ops.skipped | ops.advisor.skipped | kick | pore
+
     def summary(self) -> TwinSummary:
         t = self._track
         drilled = elapsed = 0.0
@@ -629,9 +667,9 @@ class Twin:
         lat = np.array(t.latencies)
         gaps = 0 if self.feed is None else len(self.feed.gaps)
         return TwinSummary(
-            self.well, self.frames, dict(t.skipped | self.derived.skipped), self.acknowledged, drilled, elapsed,
+            self.well, self.frames, dict(t.skipped | self.derived.skipped | self._well_ops_skipped()), self.acknowledged, drilled, elapsed,
             drilled / elapsed if elapsed > 0 else None, t.stick_slip_s, self.proposals, self.accepted, self.refused,
-            self.changes, list(t.alarms), gaps, float(np.median(lat)) if lat.size else None,
+            self.changes, list(t.alarms), dict(t.advisories), gaps, float(np.median(lat)) if lat.size else None,
             float(np.percentile(lat, 99)) if lat.size else None,
             None if self.estimate is None else self.estimate.epsilon_pa, self.engaged)
 

@@ -15,7 +15,9 @@ What is reported, and from what (SI):
 - standpipe pressure: Bingham-plastic losses of the scenario's mud through the string and up
   the annulus plus the bit nozzles (drilltwin.physics.hydraulics, Bourgoyne et al. 1986 ch. 4);
 - flow in: the pump rate; flow out: flow in less the new hole volume not taken by steel,
-  (A_hole − A_steel,top) ROP; pit volume and pit gain: the mud that fills the new hole;
+  (A_hole − A_steel,top) ROP, plus a formation influx once `start_influx` is called (a kick:
+  the flow out and the pits gain what the formation gives); pit volume and pit gain: the mud
+  that fills the new hole, and the influx;
 - mud density in and out: the scenario's mud.
 
 The string and its hydraulics are the scenario's (connections add no pipe to the model).
@@ -49,7 +51,8 @@ REPORTED = ("hole_depth", "bit_depth", "block_position", "rop", "wob", "hook_loa
 DEFAULT_NOISE = MappingProxyType({
     "hole_depth": 0.0, "bit_depth": 0.0, "block_position": 0.005, "rop": 1e-4, "wob": 2e3,
     "hook_load": 2e3, "rotary_speed": 0.05, "surface_torque": 150.0, "standpipe_pressure": 1e5,
-    "flow_in": 2e-4, "flow_out": 5e-4, "pit_volume": 0.02, "pit_gain": 0.02,
+    "flow_in": 1e-4, "flow_out": 5e-4,  # flow in: pump-stroke counter, as sim.kick_scenarios
+    "pit_volume": 0.02, "pit_gain": 0.02,
     "mud_density_in": 2.0, "mud_density_out": 2.0,
 })
 """One standard deviation of each sensor's noise [SI unit of the channel]."""
@@ -143,6 +146,7 @@ class VirtualRig:
         self.hole_depth_m = sim.start_depth
         self.pit_volume_m3 = settings.pit_volume_m3
         self._rop = 0.0
+        self.influx_m3_s = 0.0
         self.auto_driller_enabled = False
         self.disengage_reason = "not engaged yet"
 
@@ -227,8 +231,13 @@ class VirtualRig:
         drilled = self._bit_depth() - depth0
         self._rop = drilled / elapsed
         self.hole_depth_m = max(self.hole_depth_m, self._bit_depth())
-        self.pit_volume_m3 -= self._fill_area_m2 * drilled
+        self.pit_volume_m3 += self.influx_m3_s * elapsed - self._fill_area_m2 * drilled
         return self._frame()
+
+    def start_influx(self, rate_m3_s: float) -> None:
+        """A kick from now on: the formation gives rate_m3_s [m³/s] into the well (0 stops it)."""
+        _require("rate_m3_s", rate_m3_s, rate_m3_s >= 0, ">= 0")
+        self.influx_m3_s = rate_m3_s
 
     def _bit_depth(self) -> float:
         return self._start_depth + float(self._sim.y[_U])
@@ -252,7 +261,7 @@ class VirtualRig:
             "surface_torque": self._k_torsion * float(y[_THETA] - y[_PHI]),
             "standpipe_pressure": self.hydraulics.total_pa,
             "flow_in": flow,
-            "flow_out": flow - self._fill_area_m2 * self._rop,
+            "flow_out": flow - self._fill_area_m2 * self._rop + self.influx_m3_s,
             "pit_volume": self.pit_volume_m3,
             "pit_gain": self.pit_volume_m3 - self.settings.pit_volume_m3,
             "mud_density_in": density,

@@ -41,6 +41,7 @@
       case "mse": case "hmse": case "epsilon": case "epsilon_low": case "epsilon_high": return {factor: 1e-6, unit: "MPa"};
       case "msi": return {factor: 1e-6 / 3600, unit: "MPa·h/m"};   // Pa·s/m → MPa·h/m
       case "flow_in": case "flow_out": return {factor: 60000, unit: "L/min"};
+      case "ecd": case "pore_density": case "fracture_density": case "trip_density": return {factor: 1e-3, unit: "sg"};
       default: return {factor: 1, unit: (data.tracks[track] || {}).unit || ""};
     }
   }
@@ -94,8 +95,11 @@
       ["epsilon_high", "ε band", "rgba(239,125,34,0.5)", "band"], ["mse", "MSE", "#e57373"],
       ["hmse", "HMSE", "#f06292", "dot"], ["epsilon", "ε", "#ef7d22"]]},
     {title: "MSI", unitOf: "msi", traces: [["msi", "MSI", "#a1887f"]]},
+    {title: "Pressure window", unitOf: "ecd", traces: [["pore_density", "pore", "#64b5f6"],
+      ["fracture_density", "fracture", "#e57373"], ["ecd", "ECD", "#ffffff"], ["trip_density", "trip", "#ffb74d", "dot"]]},
+    {title: "Kick vote", unitOf: "kick_score", traces: [["kick_score", "kick vote", "#ff8a65"]]},
   ];
-  const DEPTH_TRACKS = [TIME_TRACKS[0], TIME_TRACKS[1], TIME_TRACKS[3], TIME_TRACKS[2], TIME_TRACKS[6]];
+  const DEPTH_TRACKS = [TIME_TRACKS[0], TIME_TRACKS[1], TIME_TRACKS[3], TIME_TRACKS[2], TIME_TRACKS[6], TIME_TRACKS[8]];
   const TRACK_NAMES = [...new Set([...TIME_TRACKS, ...DEPTH_TRACKS].flatMap(t => t.traces.map(tr => tr[0]))
     .concat(["hole_depth", "bit_depth", "flow_in"]))];
 
@@ -188,7 +192,8 @@
   }
   const READOUTS = [["hole_depth", "Hole depth"], ["bit_depth", "Bit depth"], ["wob", "WOB"], ["rotary_speed", "RPM"],
     ["bit_speed", "Bit speed"], ["surface_torque", "Torque"], ["rop", "ROP"], ["standpipe_pressure", "SPP"],
-    ["hook_load", "Hook load"], ["mse", "MSE"], ["msi", "MSI"], ["epsilon", "ε"]];
+    ["hook_load", "Hook load"], ["mse", "MSE"], ["msi", "MSI"], ["epsilon", "ε"], ["ecd", "ECD"],
+    ["pore_density", "Pore"], ["kick_score", "Kick vote"]];
   function renderReadouts() {
     const box = $("readouts");
     box.replaceChildren(...READOUTS.map(([track, label]) => {

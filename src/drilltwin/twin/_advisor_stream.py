@@ -1,0 +1,74 @@
+"""The expert-system advisor (drilltwin.advisory) on a live feed: a sliding window of frames.
+
+Every `every_s` the last `window_s` of frames become an advisory Window: a channel goes in
+when at least `min_coverage` of the window's frames carry it, its missing samples filled by
+linear interpolation in time (a dropped sample is not a zero); the others are left out, and
+the facts that need them are unknown. The knowledge base's advisories for the window are
+returned when they are new: not reported by the previous evaluation (an advisory that stays
+true is said once, and again after it has cleared).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter, deque
+
+import numpy as np
+
+from ..advisory import Advisory, Context, KnowledgeBase, Window, advise, derive_facts
+from ..advisory.facts import DERIVED_TRACKS
+from ..io.channels import CHANNELS
+
+MIN_FRAMES = 9
+"""The advisor's shortest window [frames] (advisory.facts.Window)."""
+
+
+class AdvisorStream:
+    """See the module docstring. window_s, every_s [s]; min_coverage [-] in (0, 1]."""
+
+    def __init__(self, kb: KnowledgeBase, context: Context = Context(), window_s: float = 1200.0,
+                 every_s: float = 30.0, min_coverage: float = 0.9):
+        for name, value in (("window_s", window_s), ("every_s", every_s)):
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} = {value!r}: valid range > 0")
+        if not 0.0 < min_coverage <= 1.0:
+            raise ValueError(f"min_coverage = {min_coverage!r}: valid range 0 < coverage <= 1")
+        self.kb, self.context = kb, context
+        self.window_s, self.every_s, self.min_coverage = window_s, every_s, min_coverage
+        self._frames: deque[tuple[float, dict[str, float]]] = deque()
+        self._last_run: float | None = None
+        self._active: set[str] = set()
+        self.skipped: Counter = Counter()
+        self.runs = 0
+
+    def add(self, t_s: float, values: dict[str, float]) -> list[Advisory] | None:
+        """One frame's canonical channels and derived tracks (SI); the new advisories when the
+        advisor ran on it (None when it did not)."""
+        frames = self._frames
+        frames.append((t_s, {k: v for k, v in values.items() if k in CHANNELS or k in DERIVED_TRACKS}))
+        while t_s - frames[0][0] > self.window_s:
+            frames.popleft()
+        if len(frames) < MIN_FRAMES or (self._last_run is not None and t_s - self._last_run < self.every_s):
+            return None
+        self._last_run = t_s
+        try:
+            window = self._window()
+        except ValueError as exc:
+            self.skipped[f"window refused: {exc}"] += 1
+            return None
+        self.runs += 1
+        reported = advise(self.kb, derive_facts(window))
+        new = [a for a in reported if a.type not in self._active]
+        self._active = {a.type for a in reported}
+        return new
+
+    def _window(self) -> Window:
+        t = np.array([f[0] for f in self._frames])
+        counts = Counter(k for _, v in self._frames for k in v)
+        tracks = {}
+        for name, n in counts.items():
+            if n >= self.min_coverage * t.size:
+                have = np.array([name in v for _, v in self._frames])
+                column = np.array([v[name] for _, v in self._frames if name in v])
+                tracks[name] = column if have.all() else np.interp(t, t[have], column)
+        return Window(t, tracks, self.context)
