@@ -73,7 +73,7 @@ def test_the_twin_stores_ecd_solids_and_dc_tracks(kicked, demo):
     # drilled solids: the bit's hole volume per second, πD²/4·ROP (thesis Eq. 3's excavated volume)
     rop = tracks["rop"]
     solids = tracks["drilled_solids_rate"]
-    common, i, j = np.intersect1d(rop.index, solids.index, return_indices=True)
+    _, i, j = np.intersect1d(rop.index, solids.index, return_indices=True)
     area = math.pi / 4 * demo.well.hole_size ** 2
     np.testing.assert_allclose(solids.values[j], area * np.maximum(rop.values[i], 0.0), rtol=1e-9)  # up: none
 
@@ -170,7 +170,7 @@ def test_heave_height_is_four_sigma_of_the_heave():
 
 
 def test_bad_settings_are_refused_with_the_field_and_range():
-    with pytest.raises(ValueError, match="sce_efficiency = 1.5: valid range 0 <= value <= 1"):
+    with pytest.raises(ValueError, match=r"sce_efficiency = 1.5: must be a finite number in \[0.0, 1.0\]"):
         WellOpsSettings(sce_efficiency=1.5)
     with pytest.raises(ValueError, match="overburden_density_kg_m3"):
         PoreStream(1030.0, 1000.0)

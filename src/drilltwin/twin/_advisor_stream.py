@@ -10,7 +10,6 @@ true is said once, and again after it has cleared).
 
 from __future__ import annotations
 
-import math
 from collections import Counter, deque
 
 import numpy as np
@@ -18,22 +17,22 @@ import numpy as np
 from ..advisory import Advisory, Context, KnowledgeBase, Window, advise, derive_facts
 from ..advisory.facts import DERIVED_TRACKS
 from ..io.channels import CHANNELS
+from ..physics._checks import require_between, require_positive
 
 MIN_FRAMES = 9
 """The advisor's shortest window [frames] (advisory.facts.Window)."""
 
 
 class AdvisorStream:
-    """See the module docstring. window_s, every_s [s]; min_coverage [-] in (0, 1]."""
+    """See the module docstring. context: what the tracks do not carry (default Context());
+    window_s, every_s [s]; min_coverage [-] in (0, 1]."""
 
-    def __init__(self, kb: KnowledgeBase, context: Context = Context(), window_s: float = 1200.0,
+    def __init__(self, kb: KnowledgeBase, context: Context | None = None, window_s: float = 1200.0,
                  every_s: float = 30.0, min_coverage: float = 0.9):
-        for name, value in (("window_s", window_s), ("every_s", every_s)):
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} = {value!r}: valid range > 0")
-        if not 0.0 < min_coverage <= 1.0:
-            raise ValueError(f"min_coverage = {min_coverage!r}: valid range 0 < coverage <= 1")
-        self.kb, self.context = kb, context
+        require_positive("window_s", window_s)
+        require_positive("every_s", every_s)
+        require_between("min_coverage", min_coverage, 1e-9, 1.0)
+        self.kb, self.context = kb, Context() if context is None else context
         self.window_s, self.every_s, self.min_coverage = window_s, every_s, min_coverage
         self._frames: deque[tuple[float, dict[str, float]]] = deque()
         self._last_run: float | None = None

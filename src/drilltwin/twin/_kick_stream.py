@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..estimate.kick import KickDetectorSettings, detect_kicks
+from ..physics._checks import require_positive
 
 REQUIRED = ("flow_in", "flow_out", "pit_volume", "rop")
 OPTIONAL = ("standpipe_pressure", "mud_density_out")
@@ -56,8 +57,7 @@ class KickStream:
     def __init__(self, settings: KickDetectorSettings, history_s: float = 4 * 3600.0, every_s: float = 10.0,
                  gap_factor: float = 3.0):
         for name, value in (("history_s", history_s), ("every_s", every_s), ("gap_factor", gap_factor)):
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} = {value!r}: valid range > 0")
+            require_positive(name, value)
         self.settings, self.history_s, self.every_s, self.gap_factor = settings, history_s, every_s, gap_factor
         self._rows: deque[tuple[float, tuple[float, ...]]] = deque()
         self._last_run: float | None = None

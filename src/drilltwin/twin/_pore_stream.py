@@ -24,11 +24,11 @@ an indicator, to be read against the lithology.
 from __future__ import annotations
 
 import math
+from collections import Counter
 
 import numpy as np
 
-from collections import Counter
-
+from ..physics._checks import require_between, require_positive
 from ..physics.pore_pressure import EATON_EXPONENT, NormalTrend, fit_normal_trend
 
 
@@ -39,13 +39,9 @@ class PoreStream:
                  trend_length_m: float = 100.0, bin_m: float = 2.0):
         for name, value in (("normal_density_kg_m3", normal_density_kg_m3), ("trend_length_m", trend_length_m),
                             ("bin_m", bin_m)):
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} = {value!r}: valid range > 0")
-        if not (math.isfinite(overburden_density_kg_m3) and overburden_density_kg_m3 > normal_density_kg_m3):
-            raise ValueError(f"overburden_density_kg_m3 = {overburden_density_kg_m3!r}: valid range > the normal "
-                             f"pore-pressure density {normal_density_kg_m3:g} kg/m³")
-        if not 0.0 < poisson < 0.5:
-            raise ValueError(f"poisson = {poisson!r}: valid range 0 < ν < 0.5")
+            require_positive(name, value)
+        require_between("overburden_density_kg_m3", overburden_density_kg_m3, normal_density_kg_m3 + 1e-9, 1e5)
+        require_between("poisson", poisson, 1e-9, 0.5 - 1e-9)
         self.rho_n, self.rho_s, self.poisson = normal_density_kg_m3, overburden_density_kg_m3, poisson
         self.trend_length_m, self.bin_m = trend_length_m, bin_m
         self._bin: int | None = None

@@ -10,9 +10,9 @@ false alarm in a day at 10 % sensor noise (tests/physics/test_solids.py).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
+from ..physics._checks import require_nonnegative, require_positive
 from ..physics.solids import drilled_solids_rate_m3_s
 
 
@@ -34,8 +34,7 @@ class SolidsStream:
     def __init__(self, window_s: float = 3600.0, reference_windows: int = 3, slack: float = 0.075,
                  threshold: float = 0.3):
         for name, value in (("window_s", window_s), ("slack", slack), ("threshold", threshold)):
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} = {value!r}: valid range > 0")
+            require_positive(name, value)
         if not (isinstance(reference_windows, int) and reference_windows >= 1):
             raise ValueError(f"reference_windows = {reference_windows!r}: valid range integer >= 1")
         self.window_s, self.reference_windows = window_s, reference_windows
@@ -51,8 +50,7 @@ class SolidsStream:
     def add(self, t_s: float, rop_m_s: float, bit_diameter_m: float, discharge_m3_s: float) -> SolidsWindow | None:
         """One sample: time [s], ROP [m/s], bit diameter [m], shaker-discharge solids [m³/s];
         the window it completes, if any (trapezoid integrals between samples)."""
-        if discharge_m3_s < 0 or not math.isfinite(discharge_m3_s):
-            raise ValueError(f"shaker_discharge_solids = {discharge_m3_s!r}: valid range >= 0 m³/s")
+        require_nonnegative("shaker_discharge_solids", discharge_m3_s)
         dug = float(drilled_solids_rate_m3_s(max(rop_m_s, 0.0), bit_diameter_m))
         last, self._last = self._last, (t_s, dug, discharge_m3_s)
         if last is None:

@@ -49,10 +49,15 @@ from ..config import Scenario
 from ..estimate.kick import KickDetectorSettings
 from ..io.channels import Channel, Frame
 from ..physics import power_law as pl
+from ..physics._checks import require_between, require_nonnegative, require_positive
 from ..physics.hydraulics import BinghamMud
 from ..physics.mpd import annular_friction_pa
 from ..physics.pore_pressure import G0, corrected_d_exponent, d_exponent
-from ..physics.solids import DEFAULT_TARGET, dilution_rate_m3_s, drilled_solids_rate_m3_s
+from ..physics.solids import (
+    DEFAULT_TARGET,
+    dilution_rate_m3_s,
+    drilled_solids_rate_m3_s,
+)
 from ..physics.surge_swab import HoleSection, TripWell, surge_profile
 from ._advisor_stream import AdvisorStream
 from ._kick_stream import KickStream
@@ -123,18 +128,12 @@ class WellOpsSettings:
 
     def __post_init__(self) -> None:
         for name in ("normal_density_kg_m3", "overburden_density_kg_m3", "shale_gamma_api", "trend_length_m",
-                     "trip_margin_kg_m3",
-                     "min_trip_speed_m_s", "heave_window_s", "advisor_window_s", "advisor_every_s",
-                     "kick_every_s", "kick_history_s"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} = {value!r}: valid range > 0")
+                     "trip_margin_kg_m3", "min_trip_speed_m_s", "heave_window_s", "advisor_window_s",
+                     "advisor_every_s", "kick_every_s", "kick_history_s"):
+            require_positive(name, getattr(self, name))
         for name, low, high in (("sce_efficiency", 0.0, 1.0), ("solids_target", 0.0, 1.0), ("poisson", 0.0, 0.5)):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and low <= value <= high):
-                raise ValueError(f"{name} = {value!r}: valid range {low:g} <= value <= {high:g}")
-        if not (math.isfinite(self.shoe_m) and self.shoe_m >= 0):
-            raise ValueError(f"shoe_m = {self.shoe_m!r}: valid range >= 0")
+            require_between(name, getattr(self, name), low, high)
+        require_nonnegative("shoe_m", self.shoe_m)
 
 
 @dataclass(frozen=True)
@@ -282,7 +281,7 @@ class WellOps:
         margin = self.settings.trip_margin_kg_m3
         for code, short, limit, what in (("UNDERBALANCED", ecd - window[0], window[0], "pore"),
                                          ("ECD_NEAR_FRACTURE", window[1] - ecd, window[1], "fracture")):
-            self._once(code, short < margin, out, lambda: Notice(
+            self._once(code, short < margin, out, lambda code=code, what=what, limit=limit: Notice(
                 "alarm", code, f"ECD {ecd:.0f} kg/m³ against a {what} estimate of {limit:.0f} kg/m³ at "
                 f"{depth:.0f} m (margin {margin:g} kg/m³): "
                 f"{'raise the bottom-hole pressure (choke or mud weight)' if what == 'pore' else 'lower the ECD (flow rate, choke)'}",
