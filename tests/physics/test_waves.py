@@ -98,11 +98,14 @@ def test_bad_input_is_named():
         pierson_moskowitz(np.array([0.5, np.nan]), 3.0, 10.0)
 
 
-def test_against_mhkit_if_installed():
-    """mhkit (NREL) is not a dependency; when it is installed its JONSWAP (per Hz) must give the
-    same m0 and peak within 2 %."""
-    resource = pytest.importorskip("mhkit.wave.resource")
-    f = np.linspace(0.01, 1.0, 2000)
-    s_hz = np.asarray(resource.jonswap_spectrum(f, 10.0, 3.0, gamma=3.3)).ravel()
-    assert np.trapezoid(s_hz, f) == pytest.approx(9 / 16, rel=0.02)
-    assert f[np.argmax(s_hz)] == pytest.approx(0.1, rel=0.02)
+@pytest.mark.parametrize("gamma", [1.0, 2.0, 3.3, 5.0])
+def test_matches_mhkit_pointwise(gamma):
+    """mhkit 1.x (NREL's marine-energy toolkit, a test dependency) implements the same
+    DNV-RP-C205 JONSWAP per Hz: S_f(f) = 2π·S_ω(2πf) must agree at every frequency to 1e-9 of
+    the peak (both use A_γ = 1 − 0.287 ln γ)."""
+    from mhkit.wave.resource import jonswap_spectrum
+
+    f = np.linspace(0.03, 0.5, 400)
+    theirs = np.asarray(jonswap_spectrum(f, 10.0, 3.0, gamma=gamma)).ravel()
+    ours = 2 * math.pi * np.asarray(jonswap(2 * math.pi * f, 3.0, 10.0, gamma))
+    np.testing.assert_allclose(ours, theirs, rtol=0, atol=1e-9 * theirs.max())
