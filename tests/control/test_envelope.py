@@ -120,6 +120,19 @@ def test_torque_limit_predicts_the_torque_of_a_wob_change():
     assert env.check(Command(165.5e3, 15.0), 1.0, frame(1.0, torque=38e3)).accepted
 
 
+def test_torque_limit_reads_the_peak_of_a_stick_slip_swing():
+    """In stick-slip the surface torque swings over the torsional period (~4 s for the thesis
+    string): 38 kN·m two seconds ago counts although the latest reading is 20 kN·m, so W may
+    still rise by 16 kN only; once the peak is older than the 5-s window, the 20 kN·m reading
+    governs."""
+    env = envelope(wob_ramp_n_s=1e9, data_deadline_s=10.0, control_deadline_s=10.0)
+    env.watch(0.5, frame(0.5, torque=38e3))
+    d = env.check(Command(166.5e3, 15.0), 2.5, frame(2.5, torque=20e3))
+    assert not d.accepted and any("peak 38000 N·m over 5 s" in r for r in d.reasons)
+    assert env.check(Command(165.5e3, 15.0), 2.6, frame(2.6, torque=20e3)).accepted
+    assert env.check(Command(175e3, 15.0), 6.0, frame(6.0, torque=20e3)).accepted
+
+
 def test_hook_load_limit_refuses_taking_weight_off_the_bit():
     """HL = W_string − WOB: at HL 553 kN of a 600 kN limit, WOB may drop by 47 kN only."""
     env = envelope(max_hook_load_n=600e3, wob_ramp_n_s=1e9)

@@ -64,6 +64,15 @@ def test_a_kick_on_the_virtual_rig_is_an_alarm_before_1_5_m3_and_none_before_it(
     assert np.all(score.values[score.index < 2400.0] < 2.0)
 
 
+def test_stick_slip_is_one_advisory_per_five_minutes_not_one_per_oscillation(kicked):
+    """The demo well at its start point sticks all hour: the monitor re-flags at most
+    oscillations, the advisory is raised again only after STICK_SLIP_REPEAT_S."""
+    twin, store, _ = kicked
+    said = [a for a in store.advisories("K-1") if a.code == "STICK_SLIP"]   # stamped with the wall clock
+    assert 1 <= len(said) <= 4000 / 300 + 1                                 # 64 before the limit (seed 3)
+    assert twin.summary().stick_slip_s > 600.0          # the time stuck is still counted in full
+
+
 def test_the_twin_stores_ecd_solids_and_dc_tracks(kicked, demo):
     _, store, _ = kicked
     tracks = store.samples("K-1", ["ecd", "dc_exponent", "drilled_solids_rate", "dilution_rate", "rop"])

@@ -17,7 +17,9 @@ held and each reason names the limit, the value and the bound. Limits, in the or
    since it (at most control_deadline_s); the founder point, W <= W_now + ξεa (d_max − d_now),
    with d_now = 2π ROP/Ω the estimated depth of cut per revolution (Detournay cutting law,
    drilltwin.physics.bit_rock.cutting_wob); the torque limit, T_now + (a/2ξ)(W − W_now) <= T_max
-   (cutting torque over cutting WOB, thesis Eq. 3-15 and 3-17); the hook-load limit,
+   (cutting torque over cutting WOB, thesis Eq. 3-15 and 3-17), T_now the highest surface
+   torque read over the last `torque_window_s` (longer than the string's torsional period, so
+   that a stick-slip swing read near its trough cannot loosen the bound); the hook-load limit,
    HL_now − (W − W_now) <= HL_max. A rig already beyond one of these three must move back:
    any step from the last safe command towards the limit passes (within the ramp); holding the
    command, or moving further away, is refused.
@@ -32,6 +34,7 @@ from __future__ import annotations
 
 import logging
 import math
+from collections import deque
 from dataclasses import dataclass
 from enum import Enum
 
@@ -94,7 +97,8 @@ class EnvelopeLimits:
     [N/s, rad/s²]; data_deadline_s, control_deadline_s: watchdog deadlines [s];
     founder_doc_per_rev_m: largest depth of cut per revolution d_max [m] (None: no founder
     limit); wob_per_doc_n_m: ξεa, WOB per depth of cut [N/m]; torque_per_wob_m: a/(2ξ),
-    torque per WOB [m]."""
+    torque per WOB [m]; torque_window_s: the torque bound reads the peak over this window [s]
+    (default 5 s, above the ~4-s torsional period of the thesis string)."""
 
     max_wob_n: float
     max_rotary_speed_rad_s: float
@@ -107,6 +111,7 @@ class EnvelopeLimits:
     founder_doc_per_rev_m: float | None
     wob_per_doc_n_m: float
     torque_per_wob_m: float
+    torque_window_s: float = 5.0
 
     def __post_init__(self) -> None:
         for name, value in vars(self).items():
@@ -139,6 +144,7 @@ class SafetyEnvelope:
         self._last = self._valid_initial(initial)
         self._last_time = self._last_proposal = _check("now", now, True, "a finite time [s]")
         self._seen: dict[str, tuple[float, float]] = {}
+        self._torques: deque[tuple[float, float]] = deque()   # (time, surface torque) over torque_window_s
         self._halt: tuple[Status, str] | None = None
 
     def _valid_initial(self, command: Command) -> Command:
@@ -225,6 +231,18 @@ class SafetyEnvelope:
                     continue
                 if name not in self._seen or state.time_s >= self._seen[name][0]:
                     self._seen[name] = (state.time_s, float(value))
+                    if name == "surface_torque":
+                        self._note_torque(state.time_s, float(value))
+
+    def _note_torque(self, time_s: float, torque_nm: float) -> None:
+        torques = self._torques
+        torques.append((time_s, torque_nm))
+        while time_s - torques[0][0] > self.limits.torque_window_s:
+            torques.popleft()
+
+    def _peak_torque(self) -> float:
+        """The highest surface torque read over the last torque_window_s [N·m]."""
+        return max(t for _, t in self._torques)
 
     def _watchdog(self, now: float) -> None:
         deadline = self.limits.data_deadline_s
@@ -266,10 +284,11 @@ class SafetyEnvelope:
         # a rig already beyond a limit of its state (torque, hook load, founder point) may only
         # move back towards it (at any rate the ramp allows); holding or going further is refused
         below, above = last * (1 - 2 * _SLACK), last * (1 + 2 * _SLACK)
+        peak = self._peak_torque()
         bounds = [("rig WOB limit", 0.0, lim.max_wob_n),
                   (f"WOB ramp {lim.wob_ramp_n_s:.6g} N/s over {dt:.3g} s", last - step, last + step),
-                  ("surface torque limit", -math.inf,
-                   max(w_now + (lim.max_torque_nm - self._value("surface_torque")) / lim.torque_per_wob_m, below)),
+                  (f"surface torque limit (peak {peak:.6g} N·m over {lim.torque_window_s:g} s)", -math.inf,
+                   max(w_now + (lim.max_torque_nm - peak) / lim.torque_per_wob_m, below)),
                   ("hook-load limit", min(w_now - (lim.max_hook_load_n - self._value("hook_load")), above), math.inf)]
         if lim.founder_doc_per_rev_m is None:
             return bounds, []

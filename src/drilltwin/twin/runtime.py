@@ -73,6 +73,11 @@ FLUSH_DEFER_LIMIT = 5
 """While engaged, a due flush waits for the next control step, but never past this many times
 flush_every frames."""
 
+STICK_SLIP_REPEAT_S = 300.0
+"""A stick-slip advisory is not raised again within this time of the last one [s of the feed's
+clock]: the monitor re-flags at every oscillation that crosses its threshold, and a driller
+wants one advisory for an episode, not one a minute."""
+
 STICK_SLIP_CERTAINTY = 0.7
 """Certainty factor given to a stick-slip advisory [-]: a judgement, not a measured rate (the
 indicator reads sampled surface torque; see twin.derived.StickSlipMonitor)."""
@@ -200,6 +205,7 @@ class _Track:
     first: tuple[float, float] | None = None   # (time, hole depth) of the first frame with a depth
     last: tuple[float, float] | None = None
     stick_slip_s: float = 0.0
+    stick_slip_said_s: float = -math.inf      # time of the last stick-slip advisory
     last_time: float | None = None
     skipped: Counter = field(default_factory=Counter)
     latencies: list[float] = field(default_factory=list)
@@ -376,7 +382,8 @@ class Twin:
         swing = monitor.add(frame.time_s, v["surface_torque"], v["rotary_speed"])
         if monitor.stuck and was_stuck and last is not None:
             track.stick_slip_s += frame.time_s - last
-        if monitor.stuck and not was_stuck:
+        if monitor.stuck and not was_stuck and frame.time_s - track.stick_slip_said_s >= STICK_SLIP_REPEAT_S:
+            track.stick_slip_said_s = frame.time_s
             self.advise("warning", "STICK_SLIP",
                         f"stick-slip: the bit-speed swing estimated from surface torque, {swing:.3g} rad/s, is "
                         f"{swing / v['rotary_speed']:.2f} of the rotary speed {v['rotary_speed']:.3g} rad/s "
