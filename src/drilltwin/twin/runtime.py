@@ -4,9 +4,10 @@ control system (see /work/shared/DESIGN.md, "Data flow").
     feed (WITS0 over TCP, or a replayed log)                     one Frame at a time
       → store (batched: `flush_every` frames or `flush_period_s`; acknowledged samples counted;
         while engaged a due flush waits for the end of the next control step)
-      → derived tracks (MSE, HMSE, MSI, depth of cut, stick-slip swing: twin.derived)
-      → well operations (pore pressure, ECD, kick detection, solids, surge/swab, heave and the
-        expert-system advisor: twin.well_ops), tracks and advisories
+      → what the frame tells (twin.frame_tracks): derived tracks (MSE, HMSE, MSI, depth of
+        cut, stick-slip swing: twin.derived), the rock estimate (estimate.ekf), the well
+        operations (pore pressure, ECD, kick detection, solids, surge/swab, heave and the
+        expert-system advisor: twin.well_ops), and the advisories they raise
       → estimator (ε, σ, μ, wear flat: estimate.ekf.RockBitEKF, one estimate per window)
       → controller (every `control_period_s`: twin._controller, static optimiser by default)
       → safety envelope (control.envelope: limits, ramps, watchdog, driller override)
@@ -51,18 +52,25 @@ import numpy as np
 
 from ..app import build_case
 from ..config import Scenario
-from ..control.envelope import NEEDED, Command, Decision, EnvelopeLimits, SafetyEnvelope, Status
+from ..control.envelope import (
+    NEEDED,
+    Command,
+    Decision,
+    EnvelopeLimits,
+    SafetyEnvelope,
+    Status,
+)
 from ..estimate.ekf import Estimate, RockBitEKF
 from ..io.channels import Frame
 from ..io.store import Advisory as StoredAdvisory
 from ..io.store import SetPointRecord, Store
 from ..io.wits0_net import Wits0Client
 from ._controller import Controller, Proposal
-from .derived import PRODUCER, TRACKS, DerivedSettings, DerivedTracks, StickSlipMonitor
+from .derived import DerivedSettings, StickSlipMonitor
+from .frame_tracks import FrameTracks
 from .hub import DERIVED as HUB_DERIVED
 from .hub import Actions, Advisory, ControllerState, TwinHub
-from .well_ops import PRODUCER as WELL_OPS_PRODUCER
-from .well_ops import WELL_OPS_TRACKS, WellOps
+from .well_ops import WellOps
 
 log = logging.getLogger(__name__)
 
@@ -72,21 +80,6 @@ REFUSALS_ALARM = 3
 FLUSH_DEFER_LIMIT = 5
 """While engaged, a due flush waits for the next control step, but never past this many times
 flush_every frames."""
-
-STICK_SLIP_REPEAT_S = 300.0
-"""A stick-slip advisory is not raised again within this time of the last one [s of the feed's
-clock]: the monitor re-flags at every oscillation that crosses its threshold, and a driller
-wants one advisory for an episode, not one a minute."""
-
-STICK_SLIP_CERTAINTY = 0.7
-"""Certainty factor given to a stick-slip advisory [-]: a judgement, not a measured rate (the
-indicator reads sampled surface torque; see twin.derived.StickSlipMonitor)."""
-
-ESTIMATE_TRACKS = {"epsilon": "rock-strength estimate: intrinsic specific energy ε (EKF)",
-                   "epsilon_low": "lower end of the ε interval (EKF)",
-                   "epsilon_high": "upper end of the ε interval (EKF)"}
-"""The estimator's tracks in the store [Pa]."""
-
 
 class RigLink(Protocol):
     """What the twin needs of the rig's control system (drilltwin.io.opcua_rig.RigClient)."""
@@ -205,7 +198,6 @@ class _Track:
     first: tuple[float, float] | None = None   # (time, hole depth) of the first frame with a depth
     last: tuple[float, float] | None = None
     stick_slip_s: float = 0.0
-    stick_slip_said_s: float = -math.inf      # time of the last stick-slip advisory
     last_time: float | None = None
     skipped: Counter = field(default_factory=Counter)
     latencies: list[float] = field(default_factory=list)
@@ -241,19 +233,10 @@ class Twin:
         self.scenario, self.store, self.hub, self.settings = scenario, store, hub, settings
         self.rig, self.controller, self.clock, self.on_flush = rig, controller, clock, on_flush
         self.well, self.limits = settings.well, limits
-        if estimator == "default":
-            estimator = None if case is None else RockBitEKF(case.bit, case.string, options=case.options)
-        if stick_slip == "default":
-            stick_slip = None if case is None else StickSlipMonitor(case.string.k_torsion_nm_rad,
-                                                                      case.string.inertia_kg_m2)
-        self.estimator, self.stick_slip = estimator, stick_slip
-        if derived is None:
-            derived = DerivedSettings() if case is None else DerivedSettings(bit_diameter_m=2 * case.bit.radius_m)
-        self.derived = DerivedTracks(derived)
-        self.well_ops = WellOps(scenario) if well_ops == "default" else well_ops
+        self.tracks = FrameTracks(case, scenario, estimator=estimator, stick_slip=stick_slip, derived=derived,
+                                  well_ops=well_ops, epsilon_level=settings.epsilon_level)
         self.envelope: SafetyEnvelope | None = None
         self.engaged = False
-        self.estimate: Estimate | None = None
         self.frames = self.acknowledged = 0
         self.proposals = self.accepted = self.refused = self.changes = 0
         self.feed: Wits0Client | None = None
@@ -274,13 +257,7 @@ class Twin:
 
     def _prepare_store(self) -> None:
         self.store.add_well(self.well, self.settings.description or getattr(self.scenario, "name", ""))
-        for c in TRACKS.values():
-            self.store.define_channel(c.name, c.unit, PRODUCER, c.description, c.low, c.high)
-        for name, text in ESTIMATE_TRACKS.items():
-            self.store.define_channel(name, "Pa", "drilltwin.estimate.ekf", text, 0.0, math.inf)
-        if self.well_ops is not None:
-            for c in WELL_OPS_TRACKS.values():
-                self.store.define_channel(c.name, c.unit, WELL_OPS_PRODUCER, c.description, c.low, c.high)
+        self.tracks.define_channels(self.store)
 
     # --- life -------------------------------------------------------------------------------
     async def start(self) -> None:
@@ -334,19 +311,16 @@ class Twin:
             track.skipped["not after the previous frame"] += 1
             return
         now = self.clock()
-        derived = self.derived(frame)
-        swing = self._stick_slip(frame)
-        if swing is not None:
-            derived["bit_speed_swing"] = swing
-        derived |= self._estimate_tracks(frame)
-        notices = self._well_ops(frame, derived)
+        result = self.tracks(frame, track.last_time)
+        derived = result.tracks
+        track.stick_slip_s += result.stuck_s
         try:
             self.store.append(self.well, [Frame(frame.time_s, frame.values | derived, frame.source)])
         except (ValueError, KeyError) as exc:
             track.skipped["refused by the store"] += 1
             self.advise("warning", "BAD_FRAME", f"frame at {frame.time_s:.6g} s not stored: {exc}", 1.0)
             return
-        for n in notices:
+        for n in result.notices:
             self.advise(n.severity, n.code, n.message, n.certainty, n.why)
         self.hub.publish_frame(self.well, frame, {k: v for k, v in derived.items() if k in HUB_DERIVED})
         self.frames += 1
@@ -373,63 +347,6 @@ class Twin:
             if track.first is None:
                 track.first = (frame.time_s, depth)
             track.last = (frame.time_s, depth)
-
-    def _stick_slip(self, frame: Frame) -> float | None:
-        v, track, monitor = frame.values, self._track, self.stick_slip
-        if monitor is None or "surface_torque" not in v or "rotary_speed" not in v:
-            return None
-        was_stuck, last = monitor.stuck, track.last_time
-        swing = monitor.add(frame.time_s, v["surface_torque"], v["rotary_speed"])
-        if monitor.stuck and was_stuck and last is not None:
-            track.stick_slip_s += frame.time_s - last
-        if monitor.stuck and not was_stuck and frame.time_s - track.stick_slip_said_s >= STICK_SLIP_REPEAT_S:
-            track.stick_slip_said_s = frame.time_s
-            self.advise("warning", "STICK_SLIP",
-                        f"stick-slip: the bit-speed swing estimated from surface torque, {swing:.3g} rad/s, is "
-                        f"{swing / v['rotary_speed']:.2f} of the rotary speed {v['rotary_speed']:.3g} rad/s "
-                        f"(flagged from {monitor.threshold:g})", STICK_SLIP_CERTAINTY,
-                        ((f"torque range over the last {monitor.window_s:.3g} s; first torsional period "
-                          f"{monitor.period_s:.3g} s"), "sparse torque samples underestimate the swing"))
-        return swing
-
-    def _well_ops(self, frame: Frame, derived: dict[str, float]) -> list:
-        """Adds the well-operations tracks to `derived`; their notices, to publish once stored."""
-        if self.well_ops is None:
-            return []
-        try:
-            update = self.well_ops.update(frame, derived)
-        except ValueError as exc:
-            self._track.skipped["well operations refused the frame"] += 1
-            log.warning("well operations: %s", exc)
-            return []
-        derived |= update.tracks
-        return update.notices
-
-    def _estimate_tracks(self, frame: Frame) -> dict[str, float]:
-        """The estimator's ε and interval [Pa] when this frame closes a window; {} otherwise."""
-        if self.estimator is None:
-            return {}
-        missing = [k for k in ("wob", "surface_torque", "rotary_speed", "rop") if k not in frame.values]
-        if missing:
-            self._track.skipped[f"estimator: no {', '.join(missing)}"] += 1
-            return {}
-        try:
-            est = self.estimator.add_frame(frame)
-        except ValueError as exc:
-            self._track.skipped["estimator refused the sample"] += 1
-            log.warning("estimator: %s", exc)
-            return {}
-        if est is None:
-            return {}
-        self.estimate = est
-        low, high = est.interval("epsilon_pa", self.settings.epsilon_level)
-        if est.jump:
-            self.advise("info", "FORMATION_CHANGE", f"formation change: ε now {est.epsilon_pa / 1e6:.0f} MPa "
-                        f"({low / 1e6:.0f}-{high / 1e6:.0f} MPa)",
-                        1.0 - self.estimator.settings.jump_alpha,
-                        ((f"normalised innovation {est.nis:.3g} above the χ²(2) quantile of "
-                          f"{1 - self.estimator.settings.jump_alpha:g}"),))
-        return {"epsilon": est.epsilon_pa, "epsilon_low": low, "epsilon_high": high}
 
     def flush(self) -> int:
         """Write the buffered samples; returns how many this flush acknowledged."""
@@ -503,7 +420,7 @@ class Twin:
                 continue
             self._last_control = now
             latest = self._latest
-            proposal = self.controller.propose(now, self.envelope.last_safe, self.estimate)
+            proposal = self.controller.propose(now, self.envelope.last_safe, self.tracks.estimate)
             await self._decide(proposal, now, self.settings.actor, latest.wall_s)
             self._publish_controller(self.controller.status if self.engaged else "disengaged")
             self._publish_map()
@@ -657,15 +574,6 @@ class Twin:
         """Wall time from the arrival of a frame to its set point written [s], per write."""
         return list(self._track.latencies)
 
-    def _well_ops_skipped(self) -> Counter:
-        ops = self.well_ops
-        if ops is None:
-            return Counter()
-        kick = Counter() if ops.kick is None else Counter({f"kick detector restarted: {k}": n
-                                                           for k, n in ops.kick.restarts.items()})
-        pore = Counter({f"pore pressure: {k}": n for k, n in ops.pore.refusals.items()})
-        return ops.skipped | ops.advisor.skipped | kick | pore
-
     def summary(self) -> TwinSummary:
         t = self._track
         drilled = elapsed = 0.0
@@ -674,11 +582,16 @@ class Twin:
         lat = np.array(t.latencies)
         gaps = 0 if self.feed is None else len(self.feed.gaps)
         return TwinSummary(
-            self.well, self.frames, dict(t.skipped | self.derived.skipped | self._well_ops_skipped()), self.acknowledged, drilled, elapsed,
+            self.well, self.frames, dict(t.skipped | self.tracks.all_skipped()), self.acknowledged, drilled, elapsed,
             drilled / elapsed if elapsed > 0 else None, t.stick_slip_s, self.proposals, self.accepted, self.refused,
             self.changes, list(t.alarms), dict(t.advisories), gaps, float(np.median(lat)) if lat.size else None,
             float(np.percentile(lat, 99)) if lat.size else None,
             None if self.estimate is None else self.estimate.epsilon_pa, self.engaged)
+
+    @property
+    def estimate(self) -> Estimate | None:
+        """The rock estimator's latest estimate (None before the first)."""
+        return self.tracks.estimate
 
 
 @contextlib.asynccontextmanager
