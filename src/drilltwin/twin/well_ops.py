@@ -149,6 +149,8 @@ class Notice:
 
 @dataclass
 class WellOpsUpdate:
+    """One frame's well-operations tracks [SI] (WELL_OPS_TRACKS) and the notices to publish."""
+
     tracks: dict[str, float] = field(default_factory=dict)
     notices: list[Notice] = field(default_factory=list)
 
