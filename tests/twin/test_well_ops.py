@@ -251,3 +251,19 @@ def test_only_shale_frames_feed_the_pore_estimate(demo):
     assert not unknown.pore.depth_m
     assumed = drill(WellOps(demo, WellOpsSettings(assume_shale=True)), None)
     assert len(assumed.pore.depth_m) == 74
+
+
+def test_ring_keeps_every_row_from_low_on_by_growing():
+    """The streams' buffer (twin._hub_buffers.Ring): rows at or after `low` are never
+    overwritten, so a feed faster than the ring was sized for loses no history."""
+    from drilltwin.twin._hub_buffers import Ring
+
+    ring = Ring(4, 1)
+    for t in range(10):
+        ring.append_keeping(float(t), np.array([10.0 * t]), low=2.0)
+    index, values = ring.since(2.0)
+    np.testing.assert_array_equal(index, np.arange(2.0, 10.0))
+    np.testing.assert_array_equal(values[:, 0], 10.0 * np.arange(2.0, 10.0))
+    for t in range(10, 40):
+        ring.append_keeping(float(t), np.array([10.0 * t]), low=t - 3.0)   # a sliding window of 4
+    assert ring.capacity == 8 and ring.since(36.0)[0].tolist() == [36.0, 37.0, 38.0, 39.0]

@@ -18,6 +18,7 @@ from .. import app as core
 from ..control.envelope import Command
 from ..control.policies import Setup, drill, make_policy
 from ..control.sensors import SensorSpec
+from ..plan.report import json_safe
 from ..sim.closed_loop import Mismatch
 from .common import DEFAULT_SCENARIO, cli, console, load, progress, quantity, table
 
@@ -42,20 +43,6 @@ SHOWN = (("time to drill (min)", "time_to_drill_s", 1 / 60), ("mean ROP (m/h)", 
          ("time above the rig torque (s)", "torque_over_limit_s", 1),
          ("max surface torque (kN·m)", "max_surface_torque_nm", 1e-3),
          ("max depth of cut per blade (mm)", "max_doc_per_blade_m", 1e3), ("control steps", "control_steps", 1))
-
-
-def _json_safe(obj):
-    """Numbers as JSON numbers; NaN and infinities (e.g. the time to drill when the depth was
-    not reached) as null."""
-    if isinstance(obj, dict):
-        return {str(k): _json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_json_safe(v) for v in obj]
-    if isinstance(obj, (float, np.floating)):
-        return float(obj) if math.isfinite(obj) else None
-    if isinstance(obj, np.integer):
-        return int(obj)
-    return obj
 
 
 def _rows(metrics: dict) -> dict[str, object]:
@@ -119,7 +106,7 @@ def autodrill_cmd(
               "mismatch": {"friction": mismatch, "damping": -mismatch}, "metrics": result.metrics,
               "policy_report": result.policy,
               "files": {k: str(v) for k, v in files.items()} | {"commands": str(out / "commands.csv")}}
-    text = json.dumps(_json_safe(report), indent=2)
+    text = json.dumps(json_safe(report), indent=2)
     (out / "summary.json").write_text(text)
     if as_json:
         typer.echo(text)

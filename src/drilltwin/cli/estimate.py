@@ -8,7 +8,6 @@ the surface torque: it includes the drill string's friction, so E, and ε derive
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 from typing import Optional
 
@@ -19,6 +18,7 @@ from rich.table import Table
 
 from ..estimate.es_diagram import DepthWindowFit, es_points, fit_by_depth
 from ..io.logs import read_csv
+from ..plan.report import json_safe
 from .common import cli, console, quantity
 
 ES_CHANNELS = {"wob": "wob_n", "surface_torque": "torque_nm", "rop": "rop_m_s",
@@ -38,15 +38,6 @@ def read_depth_log(path: Path):
         keep &= log.valid[name] & (np.where(log.valid[name], log.values[name], 0.0) > 0)
     data = {"depth_m": log.index[keep]} | {si: log.values[name][keep] for name, si in ES_CHANNELS.items()}
     return pd.DataFrame(data), log.report.rows
-
-
-def _json_safe(values: dict) -> dict:
-    """inf (an unbounded interval end) as None: JSON has no infinity."""
-    def fix(v):
-        if isinstance(v, tuple):
-            return [fix(x) for x in v]
-        return None if isinstance(v, float) and not math.isfinite(v) else v
-    return {k: fix(v) for k, v in values.items()}
 
 
 def _range(values: np.ndarray, tail: float = 0.005) -> tuple[float, float]:
@@ -165,7 +156,7 @@ def estimate_cmd(
     report = {
         "file": str(file), "rows_read": n_read, "rows_used": int(depth.size), "window_m": window_m, "zeta": zeta,
         "note": "surface torque includes drill-string friction: E and epsilon are upper bounds on the bit's",
-        "windows": [{"top_m": f.top_m, "base_m": f.base_m} | _json_safe(f.line.to_dict()) for f in fits],
+        "windows": [{"top_m": f.top_m, "base_m": f.base_m} | json_safe(f.line.to_dict()) for f in fits],
         "files": {"depth_plot": str(depth_png), "diagram": str(diagram_png), "json": str(out / "estimate.json")},
     }
     (out / "estimate.json").write_text(json.dumps(report, indent=2))

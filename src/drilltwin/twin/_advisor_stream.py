@@ -10,6 +10,7 @@ true is said once, and again after it has cleared).
 
 from __future__ import annotations
 
+import math
 from collections import Counter, deque
 
 import numpy as np
@@ -18,9 +19,13 @@ from ..advisory import Advisory, Context, KnowledgeBase, Window, advise, derive_
 from ..advisory.facts import DERIVED_TRACKS
 from ..io.channels import CHANNELS
 from ..physics._checks import require_between, require_positive
+from ._hub_buffers import Ring
 
 MIN_FRAMES = 9
 """The advisor's shortest window [frames] (advisory.facts.Window)."""
+
+NAMES = (*CHANNELS, *DERIVED_TRACKS)
+_COLUMN = {name: j for j, name in enumerate(NAMES)}
 
 
 class AdvisorStream:
@@ -34,7 +39,8 @@ class AdvisorStream:
         require_between("min_coverage", min_coverage, 1e-9, 1.0)
         self.kb, self.context = kb, Context() if context is None else context
         self.window_s, self.every_s, self.min_coverage = window_s, every_s, min_coverage
-        self._frames: deque[tuple[float, dict[str, float]]] = deque()
+        self._times: deque[float] = deque()                   # the window's frame times [s]
+        self._rows = Ring(1024, len(NAMES))                   # their tracks (NaN: absent), in step
         self._last_run: float | None = None
         self._active: set[str] = set()
         self.skipped: Counter = Counter()
@@ -43,11 +49,18 @@ class AdvisorStream:
     def add(self, t_s: float, values: dict[str, float]) -> list[Advisory] | None:
         """One frame's canonical channels and derived tracks (SI); the new advisories when the
         advisor ran on it (None when it did not)."""
-        frames = self._frames
-        frames.append((t_s, {k: v for k, v in values.items() if k in CHANNELS or k in DERIVED_TRACKS}))
-        while t_s - frames[0][0] > self.window_s:
-            frames.popleft()
-        if len(frames) < MIN_FRAMES or (self._last_run is not None and t_s - self._last_run < self.every_s):
+        row = np.full(len(NAMES), math.nan)
+        for name, value in values.items():
+            if name in _COLUMN:
+                if not math.isfinite(value):
+                    raise ValueError(f"track {name!r} = {value!r} at t = {t_s:g} s: must be finite")
+                row[_COLUMN[name]] = value
+        times = self._times
+        times.append(t_s)
+        while t_s - times[0] > self.window_s:
+            times.popleft()
+        self._rows.append_keeping(t_s, row, times[0])
+        if len(times) < MIN_FRAMES or (self._last_run is not None and t_s - self._last_run < self.every_s):
             return None
         self._last_run = t_s
         try:
@@ -62,12 +75,10 @@ class AdvisorStream:
         return new
 
     def _window(self) -> Window:
-        t = np.array([f[0] for f in self._frames])
-        counts = Counter(k for _, v in self._frames for k in v)
+        t, data = self._rows.since(self._times[0])
+        present = ~np.isnan(data)
         tracks = {}
-        for name, n in counts.items():
-            if n >= self.min_coverage * t.size:
-                have = np.array([name in v for _, v in self._frames])
-                column = np.array([v[name] for _, v in self._frames if name in v])
-                tracks[name] = column if have.all() else np.interp(t, t[have], column)
+        for j in np.flatnonzero(present.any(axis=0) & (present.sum(axis=0) >= self.min_coverage * t.size)):
+            have, column = present[:, j], data[:, j]
+            tracks[NAMES[j]] = column if have.all() else np.interp(t, t[have], column[have])
         return Window(t, tracks, self.context)

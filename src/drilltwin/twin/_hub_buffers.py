@@ -34,6 +34,16 @@ class Ring:
         self._next = (i + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
 
+    def append_keeping(self, index: float, row: np.ndarray, low: float) -> None:
+        """append, doubling the capacity first if the row it would overwrite (the oldest) has an
+        index >= low: every row from low on is kept, however fast they come."""
+        if self.size == self.capacity and self._index[self._next] >= low:
+            order = np.arange(self._next, self._next + self.size) % self.capacity
+            self._index = np.concatenate([self._index[order], np.empty(self.capacity)])
+            self._values = np.concatenate([self._values[order], np.full(self._values[order].shape, np.nan)])
+            self._next = self.size
+        self.append(index, row)
+
     def since(self, low: float) -> tuple[np.ndarray, np.ndarray]:
         """(index, values) of the rows with index >= low, oldest first (copies)."""
         order = np.arange(self._next - self.size, self._next) % self.capacity

@@ -24,9 +24,11 @@ import numpy as np
 
 from ..estimate.kick import KickDetectorSettings, detect_kicks
 from ..physics._checks import require_positive
+from ._hub_buffers import Ring
 
 REQUIRED = ("flow_in", "flow_out", "pit_volume", "rop")
 OPTIONAL = ("standpipe_pressure", "mud_density_out")
+COLUMNS = REQUIRED + OPTIONAL
 MIN_SAMPLES = 100
 """The detector's shortest record [samples]."""
 
@@ -59,7 +61,8 @@ class KickStream:
         for name, value in (("history_s", history_s), ("every_s", every_s), ("gap_factor", gap_factor)):
             require_positive(name, value)
         self.settings, self.history_s, self.every_s, self.gap_factor = settings, history_s, every_s, gap_factor
-        self._rows: deque[tuple[float, tuple[float, ...]]] = deque()
+        self._times: deque[float] = deque()                   # the kept samples' times [s]
+        self._rows = Ring(4096, len(COLUMNS))                 # their values (NaN: absent), in step
         self._last_run: float | None = None
         self._last_alarm = -math.inf
         self.restarts: Counter = Counter()
@@ -71,32 +74,32 @@ class KickStream:
         if missing:
             self._restart(f"no {', '.join(missing)}")
             return None
-        rows = self._rows
-        if len(rows) >= 2:
-            dt = (rows[-1][0] - rows[0][0]) / (len(rows) - 1)
-            if t_s - rows[-1][0] > self.gap_factor * dt:
+        times = self._times
+        if len(times) >= 2:
+            dt = (times[-1] - times[0]) / (len(times) - 1)
+            if t_s - times[-1] > self.gap_factor * dt:
                 self._restart("gap in the feed")
-        rows.append((t_s, tuple(values.get(k, math.nan) for k in REQUIRED + OPTIONAL)))
-        while t_s - rows[0][0] > self.history_s:
-            rows.popleft()
-        if len(rows) < MIN_SAMPLES or (self._last_run is not None and t_s - self._last_run < self.every_s):
+        times.append(t_s)
+        while t_s - times[0] > self.history_s:
+            times.popleft()
+        self._rows.append_keeping(t_s, np.array([values.get(k, math.nan) for k in COLUMNS]), times[0])
+        if len(times) < MIN_SAMPLES or (self._last_run is not None and t_s - self._last_run < self.every_s):
             return None
         self._last_run = t_s
         return self._run()
 
     def _restart(self, reason: str) -> None:
-        if self._rows:
+        if self._times:
             self.restarts[reason] += 1
-        self._rows.clear()
+        self._times.clear()             # the ring's older rows fall before the next history's start
         self._last_run = None
 
     def _run(self) -> KickUpdate:
-        t = np.array([r[0] for r in self._rows])
-        data = np.array([r[1] for r in self._rows])
+        t, data = self._rows.since(self._times[0])
         dt = float(np.median(np.diff(t)))
         grid = t[0] + dt * np.arange(int((t[-1] - t[0]) / dt + 1e-9) + 1)
         channels = {}
-        for j, name in enumerate(REQUIRED + OPTIONAL):
+        for j, name in enumerate(COLUMNS):
             column = data[:, j]
             if np.all(np.isfinite(column)):
                 channels[name] = np.interp(grid, t, column)
