@@ -41,6 +41,8 @@ bench: $(BIN)/drilltwin
 	$(BIN)/python benchmarks/autodriller.py
 	$(BIN)/python benchmarks/bench_plan.py
 	$(BIN)/python benchmarks/bench_rop.py
+	$(BIN)/python benchmarks/bench_demo.py
+	$(BIN)/python benchmarks/bench_stick_slip.py
 
 clean:
 	rm -rf $(VENV) out .pytest_cache

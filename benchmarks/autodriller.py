@@ -58,7 +58,8 @@ from drilltwin.app import build_case  # noqa: E402
 from drilltwin.config import load_scenario  # noqa: E402
 from drilltwin.control.envelope import Command  # noqa: E402
 from drilltwin.control.policies import (  # noqa: E402
-    DEFAULT_SCAN_SPEEDS_RPM, DEFAULT_SCAN_WOBS_N, POLICIES, Setup, drill, make_policy)
+    DEFAULT_SCAN_SPEEDS_RPM, DEFAULT_SCAN_WOBS_N, Setup, drill, make_policy)
+from drilltwin.control.policy import policy_names  # noqa: E402
 from drilltwin.control.sensors import SensorSpec  # noqa: E402
 from drilltwin.sim.closed_loop import LoopSettings, Mismatch  # noqa: E402
 
@@ -232,7 +233,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="2-m intervals and a coarse scan (smoke run)")
     ap.add_argument("--only", choices=sorted(CASES), action="append", help="run only this case (repeatable)")
-    ap.add_argument("--policies", default=",".join(POLICIES), help=f"comma-separated subset of {','.join(POLICIES)}")
+    ap.add_argument("--policies", default=",".join(policy_names()), help=f"comma-separated subset of {','.join(policy_names())}")
     ap.add_argument("--plots", type=Path, default=None,
                     help="folder for the figures (default out/autodriller, out/autodriller_quick with --quick)")
     ap.add_argument("--no-peers", action="store_true", help="skip the do-mpc / plain IPOPT comparison")
@@ -240,9 +241,9 @@ def main() -> None:
     args = ap.parse_args()
     logging.basicConfig(level=logging.ERROR, format="%(levelname)s %(name)s: %(message)s")
     policies = [p for p in args.policies.split(",") if p]
-    unknown = sorted(set(policies) - set(POLICIES))
+    unknown = sorted(set(policies) - set(policy_names()))
     if unknown:
-        ap.error(f"unknown policies {unknown}; valid: {', '.join(POLICIES)}")
+        ap.error(f"unknown policies {unknown}; valid: {', '.join(policy_names())}")
     machine = machine_info(("numpy", "numba", "casadi", "do-mpc"))
     machine["nmpc_source_sha256_16"] = _source_hash()
     plots = args.plots or REPO_ROOT / "out" / ("autodriller_quick" if args.quick else "autodriller")

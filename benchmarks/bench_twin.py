@@ -141,7 +141,7 @@ class TwinRun:
         from drilltwin.io.opcua_rig import RigClient
         from drilltwin.io.store import open_store
         from drilltwin.io.wits0_net import Wits0Client
-        from drilltwin.twin._controller import StaticController
+        from drilltwin.control.static_optimum import StaticController
         from drilltwin.twin.hub import TwinHub
         from drilltwin.twin.runtime import ScaledClock, Twin, TwinSettings, running
 
@@ -151,8 +151,9 @@ class TwinRun:
         self.client = RigClient(self.rig["endpoint"], username=USER, password=PASSWORD, certificates=self.certs)
         await self.client.connect()
         self.store = open_store(f"sqlite:///{self.store_dir / (self.name + '.db')}")
-        controller = StaticController(case.bit, case.string, SetpointLimits.from_rig(scenario.rig), limits,
-                                      options=case.options, executor=self.executor)
+        controller = StaticController(case.bit, case.string, SetpointLimits.from_rig(scenario.rig),
+                                      (limits.wob_ramp_n_s, limits.rotary_ramp_rad_s2), options=case.options,
+                                      executor=self.executor)
         clock = ScaledClock(self.speedup, time.time())
         self.twin = Twin(scenario, self.store, TwinHub(), TwinSettings(self.name, control_period_s=CONTROL_PERIOD_S),
                          rig=self.client, controller=controller, limits=limits, clock=clock)

@@ -58,6 +58,8 @@ KINDS: dict[str, UnitKind] = {k.name: k for k in (
     UnitKind("time", "s", "s, ms, min, h"),
     UnitKind("speed", "m/s", "m/s, m/h, ft/h"),
     UnitKind("flow_rate", "m**3/s", "m3/s, L/min, gpm"),
+    UnitKind("force_rate", "N/s", "N/s, kN/s, klbf/s, t/s (tonne-force per second)", weight=True),
+    UnitKind("angular_acceleration", "rad/s**2", "rad/s^2, rpm/s"),
 )}
 
 

@@ -11,6 +11,7 @@ import itertools
 
 import pytest
 
+from drilltwin.advisory import Advisory
 from drilltwin.advisory.engine import (AllOf, AnyOf, Atom, Fact, Not, advise, combine, combine_all, infer, parse_rules,
                                        premise_cf)
 
@@ -115,6 +116,16 @@ def test_advisory_carries_certainty_chain_and_action(kb):
     for needle in ("R1", "R2", "R3", "flow_high", "returns +8 %", "Returns up and pits gaining."):
         assert needle in text
     assert a.to_dict()["why"][0]["evidence"][0]["because"][0]["rule"] == "R1"
+
+
+def test_a_conclusion_becomes_the_twins_advisory(kb):
+    (a,) = advise(kb, [Fact("flow_high", 0.7, detail="(returns +8 %)"), Fact("pit_gain", 0.6)])
+    advisory = a.advisory(1.7e9, "alarm")
+    assert isinstance(advisory, Advisory)
+    assert (advisory.time_s, advisory.severity, advisory.code, advisory.message) == (1.7e9, "alarm", "ADVISOR_KICK",
+                                                                                      "Kick: Shut in.")
+    assert advisory.certainty == a.certainty and advisory.why == tuple(a.explain().splitlines()[1:])
+    assert advisory.why[0].strip().startswith("R3")
 
 
 def test_unknown_fact_in_input_refused(kb):

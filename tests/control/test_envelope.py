@@ -99,16 +99,18 @@ def test_founder_point_ceiling_from_the_estimated_depth_of_cut():
 def test_a_rig_beyond_the_founder_point_may_only_step_back():
     """Soft rock puts the rig past the founder point: d_now = 2π · 0.15/15 = 62.8 mm/rev against
     25 mm/rev, ceiling W_now + ξεa(d_max − d_now) = 150 kN − 257 kN < 0. The admissible set is
-    any step back from the last safe command within the ramp (10 kN/s × 1 s = 10 kN): holding
-    150 kN or rising is refused with the reason, 145 kN passes, 139 kN is past the ramp."""
-    env = envelope(founder_doc_per_rev_m=0.025)
+    any step back from the last safe command within the ramp (10 kN/s × 1 s = 10 kN): 145 kN
+    passes, 139 kN is past the ramp and refused; holding 150 kN or rising would keep the rig
+    past the founder point, so the envelope steps back as far as the ramp allows, to 140 kN,
+    with the reason (MODIFIED)."""
     past = frame(1.0, rop=0.15)
-    held = env.check(Command(150e3, 15.0), 1.0, past)
-    assert not held.accepted and any("founder point" in r and "62.83 mm/rev" in r for r in held.reasons)
-    assert not env.check(Command(151e3, 15.0), 1.0, past).accepted
-    assert not env.check(Command(139e3, 15.0), 1.0, past).accepted
-    back = env.check(Command(145e3, 15.0), 1.0, past)
-    assert back.accepted and back.command.wob_n == 145e3
+    assert not envelope(founder_doc_per_rev_m=0.025).check(Command(139e3, 15.0), 1.0, past).accepted
+    back = envelope(founder_doc_per_rev_m=0.025).check(Command(145e3, 15.0), 1.0, past)
+    assert back.accepted and back.status.value == "accepted" and back.command.wob_n == 145e3
+    for proposal in (150e3, 151e3):
+        held = envelope(founder_doc_per_rev_m=0.025).check(Command(proposal, 15.0), 1.0, past)
+        assert held.accepted and held.status.value == "modified" and held.command.wob_n == pytest.approx(140e3, rel=1e-12)
+        assert any("founder point" in r and "62.83 mm/rev" in r for r in held.reasons)
 
 
 def test_torque_limit_predicts_the_torque_of_a_wob_change():

@@ -206,9 +206,10 @@ def test_ekf_tracks_the_plant_from_surface_sensors(case):
 
 
 def test_limits_take_the_scenario_rig():
-    """examples/thesis_8.5in.yaml: max WOB 300 kN, 200 rpm, 40 kN·m; rates keep their defaults."""
+    """examples/thesis_8.5in.yaml: max WOB 300 kN, 200 rpm, 40 kN·m (a 25 % torque margin: 30
+    kN·m); the rates are the rig's default ramps."""
     rig = load_scenario(ROOT / "examples" / "thesis_8.5in.yaml").rig
-    lim = Limits.from_rig(rig, torque_max_nm=30e3)
+    lim = Limits.from_rig(rig, torque_margin=0.25)
     assert lim.wob_max_n == pytest.approx(300e3)
     assert lim.speed_max_rad_s == pytest.approx(200 * 2 * np.pi / 60)
     assert lim.torque_max_nm == 30e3 and lim.wob_rate_n_s == Limits().wob_rate_n_s

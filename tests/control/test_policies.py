@@ -111,7 +111,7 @@ def test_hold_policy_ramps_at_the_limits(thesis):
     policy.start(0.0, None, Command(100e3, 10.0))
     cmds = [Command(100e3, 10.0)]
     for k in range(1, 80):
-        cmds.append(policy.propose(0.1 * k, None))
+        cmds.append(policy.propose(0.1 * k, None).command)
         policy.applied(cmds[-1], True)
     w = np.array([c.wob_n for c in cmds])
     o = np.array([c.rotary_speed_rad_s for c in cmds])
@@ -158,8 +158,7 @@ def test_envelope_replay_counts_applied_commands_outside_the_envelope(thesis):
     drop back on the next: 2 violations."""
     setup = steady_setup(thesis)
     result = drill(setup, make_policy("fixed", setup))
-    limits = EnvelopeLimits.from_scenario(setup.scenario, wob_ramp_n_s=setup.limits.wob_rate_n_s,
-                                          rotary_ramp_rad_s2=setup.limits.speed_rate_rad_s2)
+    limits = EnvelopeLimits.from_scenario(setup.scenario)
     assert envelope_violations(result, limits, setup.start) == result.metrics["envelope_violations"] == 0
     result.log["wob_applied_n"][40] += 50e3
     assert envelope_violations(result, limits, setup.start) == 2

@@ -28,7 +28,8 @@ MARGIN = 0.1
 def setup():
     sc = load_scenario(SCENARIO)
     case = build_case(sc)
-    limits = SetpointLimits.from_rig(sc.rig)
+    # the box these tests were set in: the rig's limits with a floor of 10 kN and 40 rpm
+    limits = SetpointLimits.from_rig(sc.rig.with_values(min_wob="10 kN", min_rotary_speed="40 rpm"))
     return case, limits, stability_table(case.bit, case.string, limits, case.options)
 
 
@@ -162,7 +163,8 @@ def test_cli_optimize_reports_the_optimum_and_its_active_limits(setup):
     """`drilltwin optimize --objective rop --json` on the thesis scenario gives the function's
     optimum (same table, cached) and names its active limits."""
     case, limits, table = setup
-    result = CliRunner().invoke(cli, ["optimize", str(SCENARIO), "--objective", "rop", "--json"])
+    result = CliRunner().invoke(cli, ["optimize", str(SCENARIO), "--objective", "rop", "--json",
+                                      "--wob-min", "10 kN", "--speed-min", "40 rpm"])
     assert result.exit_code == 0, result.output
     report = json.loads(result.stdout)
     direct = optimize_setpoint(case.bit, case.string, limits, "rop", MARGIN, case.options, table=table)

@@ -1,6 +1,6 @@
 """The ROP forecaster (drilltwin.estimate.rop_forecast): its scikit-learn contract, the trailing
-means against a direct loop, conformal intervals that cover what they claim on data with a
-known noise, and the rows it flags."""
+means against a direct loop, members weighed by their forecast-mode errors, conformal intervals
+that cover what they claim on data with a known noise, and the rows it flags."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from sklearn.model_selection import KFold, cross_val_score
 from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import FunctionTransformer
 
-from drilltwin.estimate.rop_forecast import INPUTS, ROPForecaster, trailing_mean, well_runs
+from drilltwin.estimate.rop_forecast import INPUTS, MEMBERS, ROPForecaster, trailing_mean, well_runs
 
 RPM = 2 * np.pi / 60
 
@@ -62,6 +62,20 @@ def test_it_forecasts_the_next_stretch_better_than_the_training_mean():
     mae = np.mean(np.abs(forecast - y[ahead]))
     mae_mean = np.mean(np.abs(y[fit].mean() - y[ahead]))
     assert mae < 0.5 * mae_mean
+
+
+def test_a_rotary_speed_raised_beyond_the_drilled_range_weighs_the_depth_of_cut_member_more():
+    """ROP = d·ω with ω ramped from 60 to 240 rpm down the hole: each calibration stretch is
+    drilled faster than any row above it. A tree ensemble fitted to ROP cannot go beyond the
+    fastest fitted rate there; the depth-of-cut member carries ω into the forecast (Detournay &
+    Defourny 1992), so its forecast-mode MAE is lower and its weight (∝ 1/MAE, summing to 1 with
+    the rate member's) larger."""
+    x, y = drilled_hole(2400)
+    ramp = np.linspace(60, 240, len(x)) * RPM * np.exp(0.05 * np.random.default_rng(5).standard_normal(len(x)))
+    weights = ROPForecaster().fit(x.assign(rotary_speed=ramp), y * ramp / x["rotary_speed"].to_numpy()).weights_
+    assert [m.target for m in MEMBERS] == ["cut", "rate"]
+    assert np.isclose(weights.sum(), 1.0)
+    assert weights[0] > weights[1]
 
 
 def test_the_90_percent_interval_covers_88_to_97_percent_of_the_hole_ahead():

@@ -14,10 +14,15 @@ the PostgreSQL cases are skipped, unless DRILLTWIN_REQUIRE_POSTGRES=1, which mak
 
 import itertools
 import os
+from pathlib import Path
 
 import pytest
 
+from drilltwin.config import load_scenario
 from drilltwin.io._pg_server import PrivatePostgres, find_bindir
+from drilltwin.io.opcua_rig import make_certificates
+
+RIG_EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "thesis_8.5in.yaml"
 
 _schemas = itertools.count()
 
@@ -70,3 +75,15 @@ def store_url(request, tmp_path):
     if request.param == "sqlite":
         return f"sqlite:///{tmp_path / 'store.db'}"
     return request.getfixturevalue("postgres_url")
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    """The thesis case, the rig of the OPC UA tests (a test module may define its own)."""
+    return load_scenario(RIG_EXAMPLE)
+
+
+@pytest.fixture(scope="module")
+def certs(tmp_path_factory):
+    """A fresh PKI for the OPC UA server and client of a test module."""
+    return make_certificates(tmp_path_factory.mktemp("pki"))

@@ -9,30 +9,17 @@ every call into it is bounded by a timeout. Ports are ephemeral (port 0 on 127.0
 import dataclasses
 import math
 import time
-from pathlib import Path
 
 import pytest
 from asyncua import Client, ua
 
-from drilltwin.config import load_scenario
 from drilltwin.control.envelope import Command, EnvelopeLimits, SafetyEnvelope, Status
 from drilltwin.io.opcua_rig import MEASUREMENTS, RigClient, RigServer, make_certificates
 from drilltwin.twin import RigSettings, VirtualRig
 
-EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "thesis_8.5in.yaml"
 USER, PASSWORD = "driller", "correct horse battery"
 PERIOD = 0.05            # server update period [s]
 HEARTBEAT = 1.0          # rig heartbeat timeout [s]
-
-
-@pytest.fixture(scope="module")
-def scenario():
-    return load_scenario(EXAMPLE)
-
-
-@pytest.fixture(scope="module")
-def certs(tmp_path_factory):
-    return make_certificates(tmp_path_factory.mktemp("pki"))
 
 
 @pytest.fixture(scope="module")
@@ -166,7 +153,8 @@ def test_out_of_envelope_proposal_is_refused_logged_and_the_rig_unchanged(loop, 
 
 
 def test_writes_go_through_the_rig_ramp_and_operator_limits(loop, writer, rig):
-    """After a 150 → 180 kN step the active set point rises at most 10 kN per simulated second."""
+    """After a 150 → 180 kN step the active set point rises at most the rig's WOB ramp (the
+    scenario's rig.wob_ramp) per simulated second."""
     loop.call(rig.set_point, 150e3, 15.0)
     engage(loop, writer)
     start = loop.run(writer.status())
@@ -175,7 +163,8 @@ def test_writes_go_through_the_rig_ramp_and_operator_limits(loop, writer, rig):
     now = loop.run(writer.status())
     assert now.target_wob_n == 180e3
     assert start.active_wob_n < now.active_wob_n < 180e3
-    assert now.active_wob_n - start.active_wob_n <= 10e3 * (now.simulation_time_s - start.simulation_time_s) + 1e-6
+    ramp = rig.ramp_rates[0]
+    assert now.active_wob_n - start.active_wob_n <= ramp * (now.simulation_time_s - start.simulation_time_s) + 1e-6
     loop.run(writer.set_limit_high("WOBLimitHigh", 200e3))
     with pytest.raises(ua.uaerrors.BadOutOfRange):
         loop.run(writer.write_set_point(wob_n=210e3))

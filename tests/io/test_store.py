@@ -7,6 +7,7 @@ or a plain dict model of last-write-wins samples; no expected value comes from t
 import contextlib
 import itertools
 import math
+import re
 import socket
 import sqlite3
 from urllib.parse import parse_qsl, quote, urlencode, urlsplit, urlunsplit
@@ -17,7 +18,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from drilltwin.io.channels import CHANNELS, Frame
+from drilltwin.io.channels import CHANNELS, TRACKS, Frame
 from drilltwin.io.store import Advisory, SetPointRecord, open_store
 from drilltwin.io.store_sqlite import SQLiteStore
 
@@ -276,14 +277,14 @@ def test_any_sequence_of_batches_reads_back_as_last_write_wins(store, batches):
 # -- derived channels --------------------------------------------------------------------------
 
 def test_derived_channels_carry_unit_and_producer(store, store_url):
-    info = store.define_channel("mse", "Pa", producer="physics.specific_energy.mse",
-                                description="mechanical specific energy", low=0.0)
-    assert (info.unit, info.producer, info.low, info.high) == ("Pa", "physics.specific_energy.mse", 0.0, math.inf)
-    store.define_channel("mse", "Pa", producer="physics.specific_energy.mse", low=0.0)    # same again: fine
+    info = store.define_channel("mse")                   # unit, producer and range from the track registry
+    assert (info.unit, info.producer, info.low, info.high) == ("Pa", "drilltwin.twin.derived", 0.0, math.inf)
+    assert info.description == TRACKS["mse"].description
+    store.define_channel("mse")                          # same again: fine
     store.append("A-1", [Frame(T0, {"mse": 2.5e8, "wob": 1e5}), Frame(T0 + 1, {"mse": 2.7e8})])
     assert store.flush() == 3
     with open_store(store_url) as other:                 # declared in the database, not only here
-        assert other.channels()["mse"].producer == "physics.specific_energy.mse"
+        assert other.channels()["mse"].producer == "drilltwin.twin.derived"
         t = other.samples("A-1", "mse")["mse"]
         assert t.unit == "Pa"
         np.testing.assert_array_equal(t.values, [2.5e8, 2.7e8])
@@ -293,25 +294,23 @@ def test_derived_channels_carry_unit_and_producer(store, store_url):
             other.append("A-1", [Frame(T0 + 2, {"mse": math.inf})])
 
 
-def test_redefining_a_derived_channel_differently_is_refused(store):
-    store.define_channel("msi", "1", producer="physics.specific_energy.msi_from_mse")
-    with pytest.raises(ValueError, match=r"channel 'msi' is already defined with unit '1'.*asked for unit 'Pa'"):
-        store.define_channel("msi", "Pa", producer="physics.specific_energy.msi_from_mse")
+def test_a_database_with_a_derived_track_unlike_the_registry_is_refused(store):
+    """A database written under an older registry (here msi in unit '1') is refused, naming both."""
+    store.define_channel("msi")
+    store._conn.execute("UPDATE channels SET unit = '1' WHERE name = 'msi'")
+    with pytest.raises(ValueError, match=r"channel 'msi' is already defined with unit '1'.*"
+                                         r"registry has unit 'Pa\*s/m'"):
+        store.define_channel("msi")
     with pytest.raises(ValueError, match="is a canonical measured channel"):
-        store.define_channel("wob", "N", producer="x")
+        store.define_channel("wob")
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    ({"name": "Rock Strength"}, "channel name = 'Rock Strength'"),
-    ({"unit": ""}, "unit = ''"),
-    ({"producer": " "}, "producer = ' '"),
-    ({"low": 1.0, "high": 0.0}, "needs low < high"),
-    ({"low": math.nan}, "needs low < high"),
-])
-def test_define_channel_validates_its_fields(store, kwargs, match):
-    args = {"name": "rock_strength", "unit": "Pa", "producer": "estimate.rock", **kwargs}
-    with pytest.raises(ValueError, match=match):
-        store.define_channel(**args)
+@pytest.mark.parametrize("name", ["rock_strength", "Rock Strength", "", None])
+def test_a_track_not_in_the_registry_is_refused(store, name):
+    with pytest.raises(ValueError, match=rf"channel name = {re.escape(repr(name))}: not in the track registry.*mse"):
+        store.define_channel(name)
+    with pytest.raises(KeyError, match="declare a derived channel with define_channel"):
+        store.append("A-1", [Frame(T0, {"rock_strength": 1e8})])
 
 
 def test_a_database_with_other_channel_units_is_refused(store_url):
@@ -324,7 +323,8 @@ def test_a_database_with_other_channel_units_is_refused(store_url):
 # -- advisories and the set-point audit log ----------------------------------------------------
 
 def test_advisories_round_trip_and_filter(store):
-    items = [Advisory(T0 + 30, "warning", "STICK_SLIP", "severity 1.4 for 60 s", 0.8),
+    items = [Advisory(T0 + 30, "warning", "STICK_SLIP", "severity 1.4 for 60 s", 0.8,
+                      ("torque range 6 kN·m over 12 s", "first torsional period 4.1 s")),
              Advisory(T0 + 10, "info", "MSE_RISE", "MSE up 20 % in 5 m", 0.55),
              Advisory(T0 + 50, "alarm", "KICK", "pit gain 2 m3 and flow out up", 0.95)]
     for a in items:
@@ -338,13 +338,15 @@ def test_advisories_round_trip_and_filter(store):
 
 @pytest.mark.parametrize("kwargs, match", [
     ({"severity": "critical"}, "advisory.severity = 'critical': must be one of info, warning, alarm"),
-    ({"confidence": 1.5}, r"advisory.confidence = 1.5: must be in \[0, 1\]"),
-    ({"confidence": math.nan}, "advisory.confidence = nan: must be a finite number"),
+    ({"certainty": 1.5}, r"advisory.certainty = 1.5: must be in \[0, 1\]"),
+    ({"certainty": math.nan}, "advisory.certainty = nan: must be a finite number"),
+    ({"why": "one string"}, "advisory.why = 'one string': must be a sequence of strings"),
+    ({"why": ("ok", " ")}, "advisory.why = ' '"),
     ({"time_s": math.nan}, "advisory.time_s = nan"),
     ({"code": ""}, "advisory.code = ''"),
 ])
 def test_advisory_fields_are_validated(kwargs, match):
-    args = {"time_s": T0, "severity": "info", "code": "C", "message": "m", "confidence": 0.5, **kwargs}
+    args = {"time_s": T0, "severity": "info", "code": "C", "message": "m", "certainty": 0.5, **kwargs}
     with pytest.raises(ValueError, match=match):
         Advisory(**args)
 

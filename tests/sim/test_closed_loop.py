@@ -11,13 +11,13 @@ import numpy as np
 import pytest
 
 from drilltwin.app import build_case
-from drilltwin.config import load_scenario
+from drilltwin.config import RigLimits, load_scenario
 from drilltwin.control.envelope import Command
 from drilltwin.control.nmpc import NMPCOptions
 from drilltwin.control.policies import Setup, drill, make_policy
 from drilltwin.physics.bit_rock import BitRock
 from drilltwin.physics.drillstring import LumpedString
-from drilltwin.sim.closed_loop import LoopLimits, LoopSettings, Mismatch, count_violations, plant_physics
+from drilltwin.sim.closed_loop import LoopSettings, Mismatch, count_violations, plant_physics
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "thesis_8.5in.yaml"
 VIOLATIONS = ("input_violations_proposed", "rate_violations_proposed", "input_violations_applied",
@@ -68,7 +68,8 @@ def test_count_violations_finds_out_of_box_and_too_fast_commands():
     per row), each change measured from the command applied the row before: row 3 proposes
     +5 kN (the envelope holds 103 kN), row 5 proposes 301 kN (above the box and +196 kN) and
     applies a 0.3 rad/s drop."""
-    limits = LoopLimits(300e3, 20.0, 20e3, 2.0, 35e3)
+    limits = RigLimits(max_hook_load=3e6, max_wob=300e3, max_rotary_speed=20.0, max_torque=35e3, wob_ramp=20e3,
+                       rotary_ramp=2.0)
     log = {"t_s": np.array([0.1, 0.2, 0.3, 0.4, 0.5]),
            "wob_proposed_n": np.array([101e3, 103e3, 108e3, 105e3, 301e3]),
            "speed_proposed_rad_s": np.array([10.2, 10.4, 10.4, 10.6, 10.3]),

@@ -27,7 +27,7 @@ def demo(tmp_path_factory):
     """Run the demo; while it runs, GET / and /api/snapshot (once the auto-driller is engaged
     and the regime map is published) from its dashboard."""
     out = tmp_path_factory.mktemp("demo")
-    cmd = [sys.executable, "-c", *CLI, "demo", "--duration", str(DURATION_S), "--speedup", "30", "--port", "0",
+    cmd = [sys.executable, "-c", *CLI, "demo", "--duration", str(DURATION_S), "--policy", "static", "--speedup", "30", "--port", "0",
            "--out", str(out), "--json"]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     stderr_lines, url = [], threading.Event()

@@ -1,6 +1,7 @@
 """The demo well drills like the Volve well it was derived from (issue 12, "A believable
-demo"): `drilltwin demo` (virtual rig, WITS0, twin, static auto-driller over OPC UA) runs for
-40 wall seconds (1200 s of rig time at 30×) on examples/demo_well.yaml, and the ROP, WOB,
+demo"): `drilltwin demo` as `make demo` runs it (virtual rig, OPC UA 10-Hz samples and WITS0,
+twin, NMPC auto-driller over OPC UA, 3× real time) runs for 40 wall seconds (120 s of rig time)
+on examples/demo_well.yaml, and the ROP, WOB,
 rotary speed, surface torque and MSE the twin stored are compared with the rotary-drilling
 rows of the 8.5-in section of 15/9-F-9 A in the USROP dataset (Diameter mm 215.9; WOB, RPM,
 ROP > 0; rows that repeat the row before in every column but the depths dropped as forward-
@@ -19,10 +20,12 @@ import pandas as pd
 import pytest
 
 from drilltwin.io.store import open_store
+from drilltwin.live import NMPC_SPEEDUP
 
 DATA = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "volve-usrop" / "USROP_A_0_N-NA_F-9_Ad.csv"
 CLI = ("from drilltwin.cli.common import cli; import drilltwin.cli.twin; cli()",)
-DURATION_S, SPEEDUP, TIMEOUT_S = 40, 30, 240
+DURATION_S, TIMEOUT_S = 40, 240
+SPEEDUP = NMPC_SPEEDUP   # the speedup `make demo` runs at (the NMPC default)
 KGF = 9.80665          # N per kgf (exact)
 CHANNELS = ("rop", "wob", "rotary_speed", "surface_torque", "mse")
 
@@ -48,7 +51,7 @@ def volve():
 def demo(tmp_path_factory):
     """What the twin stored during the demo, on-bottom samples (ROP > 0), per channel."""
     out = tmp_path_factory.mktemp("demo-realism")
-    cmd = [sys.executable, "-c", *CLI, "demo", "--duration", str(DURATION_S), "--speedup", str(SPEEDUP),
+    cmd = [sys.executable, "-c", *CLI, "demo", "--duration", str(DURATION_S),
            "--port", "0", "--out", str(out), "--json"]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=TIMEOUT_S)
     assert proc.returncode == 0, proc.stderr[-3000:]

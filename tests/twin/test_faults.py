@@ -24,10 +24,10 @@ from drilltwin.io.opcua_rig import RigClient, make_certificates
 from drilltwin.io.store import open_store
 from drilltwin.io.wits0_net import Wits0Client
 from drilltwin.twin import RigSettings
-from drilltwin.twin._controller import Proposal
 from drilltwin.twin.hub import TwinHub
 from drilltwin.twin.rig_side import RigSide, RigSideSettings
 from drilltwin.twin.runtime import ScaledClock, Twin, TwinSettings, running
+from step_policy import StepPolicy
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 USER, PASSWORD = "twin", "a long test password"
@@ -55,31 +55,15 @@ def side(loop, scenario, certs):
     loop.run(rig_side.stop())
 
 
-class StepController:
-    """Proposes the current command plus 1 kN, or always `fixed`."""
-
-    mode, status, solve_time_s, stability_map = "static", "ok", None, None
-
-    def __init__(self, fixed=None):
-        self.fixed = fixed
-
-    def propose(self, now, current, estimate):
-        if self.fixed is not None:
-            return Proposal(self.fixed, "test: a fixed command")
-        return Proposal(Command(current.wob_n + 1e3, current.rotary_speed_rad_s), "test: 1 kN up")
-
-    def close(self):
-        pass
-
-
 class Session:
     """A twin against the module's rig side, on the loop thread: connect, engage, run, stop."""
 
-    def __init__(self, loop, side, scenario, certs, tmp_path, controller):
+    def __init__(self, loop, side, scenario, certs, tmp_path, controller, endpoint=None):
         self.loop, self.side = loop, side
         url = f"sqlite:///{tmp_path / 'twin.db'}"
         limits = EnvelopeLimits.from_scenario(scenario, data_deadline_s=DATA_DEADLINE_S, control_deadline_s=20.0)
-        self.client = RigClient(side.endpoint, username=USER, password=PASSWORD, certificates=certs)
+        self.client = RigClient(endpoint or side.endpoint, username=USER, password=PASSWORD, certificates=certs,
+                                watchdog_s=0.5)
         clock = ScaledClock(SPEEDUP, side.rig.settings.epoch_s + side.rig.time_s)
         self.feed = Wits0Client("127.0.0.1", side.wits_port, wall_clock=clock, backoff_initial_s=0.05,
                                 backoff_max_s=0.2, idle_timeout_s=10.0)
@@ -90,6 +74,7 @@ class Session:
             self.twin = Twin(scenario, self.twin_store, TwinHub(),
                              TwinSettings("F-1", control_period_s=2.0, watch_period_s=0.02),
                              rig=self.client, controller=controller, limits=limits, clock=clock)
+            self.client.on_link = self.twin.rig_link_changed
             self._ctx = running(self.twin, self.feed)
             await self._ctx.__aenter__()
 
@@ -129,7 +114,7 @@ def session(loop, side, scenario, certs, tmp_path):
     made = []
 
     def make(controller=None):
-        s = Session(loop, side, scenario, certs, tmp_path, controller or StepController())
+        s = Session(loop, side, scenario, certs, tmp_path, controller or StepPolicy())
         made.append(s)
         return s
 
@@ -150,7 +135,7 @@ def test_bad_opc_ua_credentials_are_refused(loop, side, certs):
 
 def test_out_of_envelope_proposal_is_refused_logged_and_the_rig_is_unchanged(session, side, scenario):
     too_high = Command(1.5 * scenario.rig.max_wob, 15.0)
-    s = session(StepController(fixed=too_high))
+    s = session(StepPolicy(fixed=too_high))
     s.engage()
     target = s.status().target_wob_n
     s.wait_for(lambda: s.twin.proposals >= 2, what="two proposals")
@@ -250,3 +235,37 @@ def test_sigkill_loses_no_acknowledged_sample_and_the_restart_resumes(side, tmp_
         after = store.samples("K-1", "hole_depth", start=resume + 1e-6)["hole_depth"]
         assert after.index.size >= 2 and after.index[0] > resume
         assert store.count("K-1") >= acked["acknowledged"] + summary["acknowledged_samples"]
+
+
+def test_a_lost_rig_link_stops_commanding_and_only_a_driller_re_engages(loop, side, scenario, certs, tmp_path,
+                                                                         loopback_relay):
+    """Issue 13: the twin's OPC UA link to the rig is cut (a relay on loopback closes its
+    connections and refuses new ones): the client sees it, the twin stops commanding and says so,
+    nothing is written while it is down; the link comes back and the client reconnects, yet the
+    twin writes nothing until a driller engages again."""
+    relay = loopback_relay(int(side.endpoint.rsplit(":", 1)[1].split("/")[0]))
+    loop.run(relay.start())
+    port = side.endpoint.rsplit(":", 1)[1].split("/")[0]
+    endpoint = side.endpoint.replace(f":{port}/", f":{relay.port}/")
+    s = Session(loop, side, scenario, certs, tmp_path, StepPolicy(), endpoint=endpoint)
+    try:
+        s.engage()
+        s.wait_for(lambda: s.twin.accepted >= 2, 20.0, "set points before the loss")
+        relay.cut()
+        s.wait_for(lambda: not s.client.link_up, 10.0, "the link seen down")
+        s.wait_for(lambda: s.twin.summary().advisories.get("RIG_LINK_LOST") == 1, 5.0, "the twin to say so")
+        assert not s.twin.engaged
+        written = s.twin.accepted
+        time.sleep(1.0)
+        assert s.twin.accepted == written                    # nothing written while down
+        relay.restore()
+        s.wait_for(lambda: s.client.link_up, 30.0, "the reconnect")
+        time.sleep(1.0)                                      # several control periods
+        s.wait_for(lambda: s.twin.summary().advisories.get("RIG_LINK_RESTORED") == 1, 5.0, "the twin to say so")
+        assert not s.twin.engaged and s.twin.accepted == written
+        s.engage()                                           # the driller's action
+        s.wait_for(lambda: s.twin.accepted > written, 20.0,
+                   f"set points after re-engaging (rig t {side.rig.time_s}, sent {side.sent}, {s.twin.summary()})")
+    finally:
+        s.close()
+        loop.run(relay.stop())

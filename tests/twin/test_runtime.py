@@ -20,7 +20,10 @@ from drilltwin.io.store import open_store
 from drilltwin.physics.bit_rock import steady_state
 from drilltwin.sim.stability import growth_rate
 from drilltwin.twin import RigSettings, VirtualRig
-from drilltwin.twin._controller import Optimum, Proposal, StaticController
+from drilltwin.control.sensors import Reading
+from drilltwin.control.static_optimum import Optimum, StaticController
+
+from step_policy import StepPolicy
 from drilltwin.twin.derived import DerivedSettings, DerivedTracks, StickSlipMonitor
 from drilltwin.twin.hub import TwinHub
 from drilltwin.twin.runtime import Twin, TwinSettings
@@ -111,7 +114,8 @@ def test_stick_slip_indicator_on_the_virtual_rig_agrees_with_linear_stability(sc
     rig's 1-s surface frames, must say so after the start-up transient (the second minute)."""
     case = build_case(scenario)
     assert (growth_rate(case.bit, case.string, wob_n, omega_rad_s, case.options)[0] > 0) is stuck
-    rig = VirtualRig(scenario, RigSettings(wob_ramp_n_s=1e9, rotary_ramp_rad_s2=1e9, seed=3))
+    fast = scenario.rig.with_values(wob_ramp="1 MN/s", rotary_ramp="100 rad/s^2")  # at once, next to 120 s
+    rig = VirtualRig(scenario.model_copy(update={"rig": fast}), RigSettings(seed=3))
     rig.engage_auto_driller()
     rig.set_point(wob_n, omega_rad_s, remote=True)
     monitor = StickSlipMonitor(case.string.k_torsion_nm_rad, case.string.inertia_kg_m2)
@@ -132,6 +136,11 @@ class _Pending(concurrent.futures.Executor):
         return concurrent.futures.Future()
 
 
+def _reading(estimate):
+    """A rig sample carrying the twin's rock estimate (the static optimum reads only that)."""
+    return Reading(0.0, 100e3, 200e3, 10e3, 20.0, 0.01, 1000.0, True, estimate)
+
+
 def test_provisional_target_keeps_the_depth_of_cut_of_the_last_optimum(scenario):
     """While a new optimum is computed after a formation change, the target W is the last
     optimum's depth of cut at the new rock; steady_state (thesis Eq. 3-23, physics.bit_rock) at
@@ -140,13 +149,15 @@ def test_provisional_target_keeps_the_depth_of_cut_of_the_last_optimum(scenario)
     from drilltwin.control.setpoint import SetpointLimits
 
     limits = EnvelopeLimits.from_scenario(scenario, options=case.options)
-    ctl = StaticController(case.bit, case.string, SetpointLimits.from_rig(scenario.rig), limits,
-                           options=case.options, executor=_Pending())
+    ctl = StaticController(case.bit, case.string, SetpointLimits.from_rig(scenario.rig),
+                           (limits.wob_ramp_n_s, limits.rotary_ramp_rad_s2), options=case.options, executor=_Pending())
     ctl.optimum = Optimum(230e3, 20.0, 0.07, 3e8, 0.021, (), 1.0, 250e6, 25e3)
     z = np.log([120e6, 130e6, 0.4, 0.001])
     soft = Estimate(100.0, z, np.eye(4) * 1e-4, 50.0, True)
-    first = ctl.propose(0.0, Command(230e3, 20.0), soft)
-    later = ctl.propose(1000.0, first.command, soft)
+    ctl.start(0.0, None, Command(230e3, 20.0))
+    first = ctl.propose(0.0, _reading(soft))
+    ctl.applied(first.command, True)
+    later = ctl.propose(1000.0, _reading(soft))
     assert "provisional" in later.reason
     bit = case.bit.with_rock(120e6, 130e6)
     s = case.string
@@ -165,13 +176,15 @@ def test_without_an_optimum_a_wob_past_the_founder_point_is_brought_down(scenari
     from drilltwin.control.setpoint import SetpointLimits
 
     limits = EnvelopeLimits.from_scenario(scenario, options=case.options)
-    ctl = StaticController(case.bit, case.string, SetpointLimits.from_rig(scenario.rig), limits,
-                           options=case.options, executor=_Pending())
+    ctl = StaticController(case.bit, case.string, SetpointLimits.from_rig(scenario.rig),
+                           (limits.wob_ramp_n_s, limits.rotary_ramp_rad_s2), options=case.options, executor=_Pending())
     soft = Estimate(100.0, np.log([100e6, 100e6, 0.4, 0.001]), np.eye(4) * 1e-4, 1.0, False)
-    held = ctl.propose(0.0, Command(100e3, 20.0), soft)
+    ctl.start(0.0, None, Command(100e3, 20.0))
+    held = ctl.propose(0.0, _reading(soft))
     assert held.command == Command(100e3, 20.0) and "holding" in held.reason
-    ctl.propose(10.0, Command(226e3, 20.0), soft)
-    down = ctl.propose(1000.0, Command(226e3, 20.0), soft)
+    ctl.applied(Command(226e3, 20.0), False)
+    ctl.propose(10.0, _reading(soft))
+    down = ctl.propose(1000.0, _reading(soft))
     assert "founder point" in down.reason and down.command.wob_n < 226e3
     s = case.string
     ss = steady_state(case.bit.with_rock(100e6, 100e6), down.command.wob_n, 20.0,
@@ -220,24 +233,6 @@ class FakeRig:
         return FakeStatus(*self.target)
 
 
-class StepController:
-    """Proposes the current command plus a fixed step (or a given command)."""
-
-    mode, status, solve_time_s, stability_map = "static", "ok", None, None
-
-    def __init__(self, step=(1e3, 0.0), fixed=None):
-        self.step, self.fixed = step, fixed
-
-    def propose(self, now, current, estimate):
-        if self.fixed is not None:
-            return Proposal(self.fixed, "test: a fixed command")
-        return Proposal(Command(current.wob_n + self.step[0], current.rotary_speed_rad_s + self.step[1]),
-                        "test: one step up")
-
-    def close(self):
-        pass
-
-
 def _frames(scenario, n, epoch):
     rig = VirtualRig(scenario, RigSettings(epoch_s=epoch, seed=5))
     return [rig.advance(1.0) for _ in range(n)]
@@ -281,7 +276,7 @@ def test_engage_control_audit_and_refusal(scenario):
     async def run():
         store, clock, rig = open_store("sqlite:///:memory:"), FakeClock(), FakeRig()
         frames = _frames(scenario, 20, clock.t)
-        twin = _twin(scenario, store, clock, rig, StepController())
+        twin = _twin(scenario, store, clock, rig, StepPolicy())
         refused_early = await twin.engage("alice")
         await twin.start()
         await _feed(twin, frames[:3], clock)
@@ -315,7 +310,7 @@ def test_stale_data_trips_the_watchdog_and_the_rig_is_told_to_hold(scenario):
     async def run():
         store, clock, rig = open_store("sqlite:///:memory:"), FakeClock(), FakeRig()
         frames = _frames(scenario, 10, clock.t)
-        twin = _twin(scenario, store, clock, rig, StepController(), watch_period_s=0.01)
+        twin = _twin(scenario, store, clock, rig, StepPolicy(), watch_period_s=0.01)
         await twin.start()
         await _feed(twin, frames[:4], clock)
         await twin.engage("alice")
@@ -340,7 +335,7 @@ def test_a_write_the_rig_refuses_is_logged_refused_and_disengages(scenario):
     async def run():
         store, clock, rig = open_store("sqlite:///:memory:"), FakeClock(), FakeRig()
         frames = _frames(scenario, 10, clock.t)
-        twin = _twin(scenario, store, clock, rig, StepController())
+        twin = _twin(scenario, store, clock, rig, StepPolicy())
         await twin.start()
         await _feed(twin, frames[:3], clock)
         await twin.engage("alice")
@@ -360,7 +355,7 @@ def test_repeated_refusals_raise_one_alarm(scenario):
     async def run():
         store, clock, rig = open_store("sqlite:///:memory:"), FakeClock(), FakeRig()
         frames = _frames(scenario, 20, clock.t)
-        twin = _twin(scenario, store, clock, rig, StepController(fixed=Command(2 * scenario.rig.max_wob, 15.0)))
+        twin = _twin(scenario, store, clock, rig, StepPolicy(fixed=Command(2 * scenario.rig.max_wob, 15.0)))
         await twin.start()
         await _feed(twin, frames[:3], clock)
         await twin.engage("alice")

@@ -129,7 +129,8 @@ def test_block_moves_down_a_stand_and_pits_fill_the_new_hole(scenario):
 def test_set_points_ramp_at_the_rig_rate(scenario):
     """Target 200 kN / 17 rad/s from 150 kN / 15 rad/s at 10 kN/s and 0.5 rad/s²: the active set
     point is min(150 kN + 10 kN/s · t, 200 kN) and min(15 + 0.5 t, 17) rad/s, never beyond."""
-    rig = quiet_rig(scenario, wob_ramp_n_s=10e3, rotary_ramp_rad_s2=0.5)
+    slow = scenario.rig.with_values(wob_ramp="10 kN/s", rotary_ramp="0.5 rad/s^2")
+    rig = quiet_rig(scenario.model_copy(update={"rig": slow}))
     rig.set_point(wob_n=200e3, rotary_speed_rad_s=17.0)
     for k in range(1, 13):
         frame = rig.advance(0.5)
@@ -215,7 +216,7 @@ def test_deterministic_with_a_seed(scenario):
 
 @pytest.mark.parametrize("settings, message", [
     ({"dropout_probability": 1.0}, "dropout_probability = 1.0"),
-    ({"wob_ramp_n_s": 0.0}, "wob_ramp_n_s = 0.0"),
+    ({"flow_rate_m3_s": 0.0}, "flow_rate_m3_s = 0.0"),
     ({"noise": {"bit_speed": 1.0}}, "unknown channels"),
     ({"noise": {"wob": -1.0}}, r"noise\['wob'\] = -1.0"),
     ({"stand_length_m": 40.0}, "block_top_m = 30.0"),

@@ -82,9 +82,9 @@ def test_depth_log_averages_the_frames_that_deepened_the_hole():
     (lambda h: h.publish_frame("A-1", frame(0), {"epsilon": 2e8, "epsilon_high": 1e8}), "epsilon_low <= epsilon"),
     (lambda h: h.publish_setpoints("A-1", 0.0, 3e6, 10.0), "wob_setpoint [N] = 3000000.0"),
     (lambda h: h.publish_frame("", frame(0, wob=1.0)), "well = ''"),
-    (lambda h: Advisory(0.0, "panic", "X", "m", 0.5), "advisory severity = 'panic'"),
-    (lambda h: Advisory(0.0, "info", "X", "m", 1.5), "advisory certainty = 1.5"),
-    (lambda h: ControllerState(0.0, True, "fuzzy"), "controller mode = 'fuzzy'"),
+    (lambda h: Advisory(0.0, "panic", "X", "m", 0.5), "advisory.severity = 'panic'"),
+    (lambda h: Advisory(0.0, "info", "X", "m", 1.5), "advisory.certainty = 1.5"),
+    (lambda h: ControllerState(0.0, True, " "), "controller mode = ' '"),
     (lambda h: ControllerState(0.0, True, "nmpc", fallbacks=-1), "controller fallbacks = -1"),
     (lambda h: HubSettings(history_s=0.0), "history_s = 0.0"),
 ])

@@ -14,7 +14,7 @@ from pydantic import ValidationError
 from websockets.asyncio.client import connect
 from websockets.exceptions import ConnectionClosed
 
-from drilltwin.io.channels import Frame
+from drilltwin.io.channels import TRACKS, Frame
 from drilltwin.web.app import PLOTLY_JS, PUSH_INTERVAL_S, STATIC, create_app
 from drilltwin.web.auth import AuthConfig, hash_password, verify_password
 
@@ -76,6 +76,20 @@ def test_snapshot_is_anonymous_by_default_and_in_si(client, runtime):
     assert latest["wob"]["time_s"] == 104.0
     assert snap["tracks"]["standpipe_pressure"]["unit"] == "Pa" and latest["standpipe_pressure"]["value"] == 180e5
     assert client.get("/api/snapshot", params={"well": "nope"}).status_code == 404
+
+
+def test_tracks_endpoint_serves_the_registry_with_display_units(client, hub, runtime, make_auth, credentials):
+    """GET /api/tracks is the registry (what the page converts with); 1 bar = 1e5 Pa and
+    1 m/h = 1/3600 m/s by definition (NIST SP 811); reads need a token as the others do."""
+    tracks = client.get("/api/tracks").json()["tracks"]
+    assert list(tracks) == list(TRACKS)
+    spp = tracks["standpipe_pressure"]
+    assert (spp["unit"], spp["display_unit"], spp["display_factor"]) == ("Pa", "bar", 1e-5)
+    assert tracks["rop"]["display_unit"] == "m/h" and tracks["rop"]["display_factor"] * (1 / 3600) == pytest.approx(1.0)
+    assert tracks["mse"]["high"] is None and tracks["mse"]["producer"] == "drilltwin.twin.derived"
+    closed = TestClient(create_app(hub, make_auth(anonymous_read=False)))
+    assert closed.get("/api/tracks").status_code == 401
+    assert closed.get("/api/tracks", headers=login(closed, credentials)).status_code == 200
 
 
 def test_history_returns_the_published_rows_with_null_for_absent(hub, runtime, make_auth):

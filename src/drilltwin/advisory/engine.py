@@ -23,6 +23,8 @@ from typing import Iterable, Mapping, Union
 
 import yaml
 
+from ..io.advisory import Advisory
+
 # ---------------------------------------------------------------- certainty arithmetic
 
 
@@ -189,9 +191,10 @@ class Firing:
 
 
 @dataclass(frozen=True)
-class Advisory:
+class Conclusion:
     """A reported conclusion: type, title, certainty [−1, 1], recommended action, and why
-    (the rules that fired for it, down to the facts)."""
+    (the rules that fired for it, down to the facts). `advisory` makes it the twin's one
+    advisory type (drilltwin.io.advisory.Advisory)."""
 
     type: str
     title: str
@@ -202,6 +205,12 @@ class Advisory:
     def to_dict(self) -> dict:
         return {"type": self.type, "title": self.title, "certainty": round(self.certainty, 4),
                 "action": self.action, "why": [f.to_dict() for f in self.why]}
+
+    def advisory(self, time_s: float, severity: str) -> Advisory:
+        """This conclusion as an Advisory at time_s [s UNIX UTC] with `severity`: code
+        ADVISOR_<TYPE>, message "title: action", why the explanation's lines below its title."""
+        return Advisory(time_s, severity, f"ADVISOR_{self.type.upper()}", f"{self.title}: {self.action}",
+                        float(self.certainty), tuple(self.explain().splitlines()[1:]))
 
     def explain(self) -> str:
         """The chain as indented text: rule, its contribution, the evidence below it."""
@@ -250,10 +259,10 @@ def infer(kb: KnowledgeBase, facts: Mapping[str, Fact] | Iterable[Fact]) -> Infe
     return Inference(cf, firings)
 
 
-def advise(kb: KnowledgeBase, facts: Mapping[str, Fact] | Iterable[Fact]) -> list[Advisory]:
-    """Advisories with CF ≥ the report threshold, most certain first."""
+def advise(kb: KnowledgeBase, facts: Mapping[str, Fact] | Iterable[Fact]) -> list[Conclusion]:
+    """The advisory types with CF ≥ the report threshold, most certain first."""
     result = infer(kb, facts)
-    out = [Advisory(name, a.title, result.cf[name], a.action, result.firings[name])
+    out = [Conclusion(name, a.title, result.cf[name], a.action, result.firings[name])
            for name, a in kb.advisories.items() if result.cf[name] >= kb.report]
     return sorted(out, key=lambda a: -a.certainty)
 

@@ -21,16 +21,13 @@ from typing import Callable, Mapping
 
 import numpy as np
 
-from ..io.channels import CHANNELS
+from ..io.channels import CHANNELS, TRACKS
 from ..physics.specific_energy import mse
 from .engine import Fact
 
-DERIVED_TRACKS: dict[str, tuple[str, str]] = {
-    "downhole_wob": ("N", "weight on bit at the bit (MWD, or the model)"),
-    "sce_efficiency": ("1", "solids-control efficiency estimate (physics.solids)"),
-    "compensator_stroke": ("m", "heave-compensator stroke, hook minus rig position"),
-}
-"""Tracks that are not canonical rig channels: name → (SI unit, description)."""
+DERIVED_TRACKS: tuple[str, ...] = ("downhole_wob", "sce_efficiency", "compensator_stroke")
+"""The tracks the facts read that are not canonical rig channels (units, descriptions and
+ranges: the track registry, drilltwin.io.channels.TRACKS)."""
 
 
 @dataclass(frozen=True)
@@ -67,12 +64,9 @@ class Window:
             v = np.asarray(values, dtype=float)
             if v.shape != t.shape:
                 raise ValueError(f"track {name!r}: {v.shape} samples, the window has {t.shape}")
-            bad = ~np.isfinite(v)
-            valid = "finite"
-            if name in CHANNELS:
-                ch = CHANNELS[name]
-                bad |= (v < ch.low) | (v > ch.high)
-                valid = f"finite and within [{ch.low:g}, {ch.high:g}] {ch.unit}"
+            ch = TRACKS[name]
+            bad = ~np.isfinite(v) | (v < ch.low) | (v > ch.high)
+            valid = f"finite and within [{ch.low:g}, {ch.high:g}] {ch.unit}"
             if bad.any():
                 i = int(np.argmax(bad))
                 raise ValueError(f"track {name!r} = {float(v[i])!r} at t = {t[i]:g} s: must be {valid}")

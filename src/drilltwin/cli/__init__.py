@@ -2,7 +2,7 @@
 command that reports figures, progress bars on long work. Each command lives in its own module,
 which registers itself on the shared typer app."""
 
-from . import advise, autodrill, estimate, heave, lab, lab_experiments, optimize, plan, simulate, solids, stability_map, twin, wellops  # noqa: F401  (registers the commands)
+from . import advise, autodrill, estimate, heave, lab, lab_experiments, optimize, plan, simulate, solids, stability_map, train, twin, wellops  # noqa: F401  (registers the commands)
 from .common import cli
 
 app = cli

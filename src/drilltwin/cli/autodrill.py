@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import json
 import math
-from enum import Enum
 from pathlib import Path
 from typing import Optional
 
@@ -17,19 +16,13 @@ from rich.console import Console
 from .. import app as core
 from ..control.envelope import Command
 from ..control.policies import Setup, drill, make_policy
+from ..control.policy import load_plugin, policy_names
 from ..control.sensors import SensorSpec
 from ..plan.report import json_safe
 from ..sim.closed_loop import Mismatch
 from .common import DEFAULT_SCENARIO, cli, console, load, progress, quantity, table
 
 RPM = 60 / (2 * math.pi)
-
-
-class PolicyName(str, Enum):
-    nmpc = "nmpc"
-    static = "static"
-    fixed = "fixed"
-    best_fixed = "best-fixed"
 
 
 SHOWN = (("time to drill (min)", "time_to_drill_s", 1 / 60), ("mean ROP (m/h)", "mean_rop_m_s", 3600),
@@ -55,8 +48,13 @@ def _rows(metrics: dict) -> dict[str, object]:
 @cli.command("autodrill")
 def autodrill_cmd(
     scenario: Path = typer.Argument(DEFAULT_SCENARIO, help="Scenario YAML (default: the thesis case)."),
-    policy: PolicyName = typer.Option(PolicyName.nmpc, help="The driller: NMPC, static advice every 5 min, the "
-                                                            "start set point held, or the best fixed set point."),
+    policy: str = typer.Option("nmpc", help="The driller (a registered policy): nmpc, static (advice every 5 min), "
+                                            "fixed (the start set point held), best-fixed, or one of a --plugin."),
+    plugin: Optional[list[Path]] = typer.Option(None, "--plugin", help="Python file registering a policy "
+                                                                       "(drilltwin.control.policy.register)."),
+    top_drive: Optional[str] = typer.Option(None, "--top-drive", help="A top drive in the plant on the string's "
+                                            "torsional chain: stiff (speed PI), soft (SoftSpeed) or ztorque "
+                                            "(impedance matching); default: the thesis's imposed speed."),
     stand: str = typer.Option("30 m", help="Length to drill, e.g. '30 m' (a stand) or '300 m'."),
     out: Path = typer.Option(Path("out/autodrill"), help="Folder for plots, command log and summary JSON."),
     start_depth: Optional[str] = typer.Option(None, help="Bit depth at the start (default: scenario)."),
@@ -78,14 +76,20 @@ def autodrill_cmd(
                     quantity(speed, "angular_speed", "--speed", sc.simulation.rotary_speed))
     spec = SensorSpec(sample_interval_s=None if sensor_rate is None else 1.0 / sensor_rate, seed=seed)
     try:
+        for path in plugin or ():
+            load_plugin(path)
+        if policy not in policy_names():
+            raise ValueError(f"--policy {policy!r}: valid are {', '.join(policy_names())}")
         setup = Setup.create(sc, core.build_case(sc), stand_m=length, start_depth_m=depth, start=start,
                              mismatch=Mismatch(mismatch, -mismatch), sensors=spec)
+        if top_drive is not None:
+            setup = setup.with_drive(top_drive)
         with progress() as bar:
-            build = bar.add_task(f"building the {policy.value} policy"
-                                 + (" (drill-off scan)" if policy is PolicyName.best_fixed else ""), total=1.0)
-            driller = make_policy(policy.value, setup, progress=lambda f: bar.update(build, completed=f))
+            build = bar.add_task(f"building the {policy} policy"
+                                 + (" (drill-off scan)" if policy == "best-fixed" else ""), total=1.0)
+            driller = make_policy(policy, setup, progress=lambda f: bar.update(build, completed=f))
             bar.update(build, completed=1.0)
-            task = bar.add_task(f"drilling {length:g} m ({policy.value})", total=1.0)
+            task = bar.add_task(f"drilling {length:g} m ({policy})", total=1.0)
             result = drill(setup, driller, progress=lambda f: bar.update(task, completed=f))
     except (ValueError, RuntimeError) as exc:
         console.print(f"[red]error:[/red] {exc}")
@@ -93,7 +97,7 @@ def autodrill_cmd(
     out.mkdir(parents=True, exist_ok=True)
     from ..plots_closed_loop import plot_depth, plot_stability_path, plot_time
 
-    title = f"{sc.name}: {policy.value}, {depth:g}-{depth + length:g} m"
+    title = f"{sc.name}: {policy}, {depth:g}-{depth + length:g} m"
     tops = [float(t) for t in setup.layers.tops_m if depth < t < depth + length]
     files = {"time": plot_time([result], out / "time.png", title),
              "depth": plot_depth([result], out / "depth.png", title, tops),
@@ -101,7 +105,7 @@ def autodrill_cmd(
                                                    title)}
     np.savetxt(out / "commands.csv", np.column_stack(list(result.log.values())), delimiter=",",
                header=",".join(result.log), comments="")
-    report = {"scenario": sc.name, "policy": policy.value, "start_depth_m": depth, "stand_m": length,
+    report = {"scenario": sc.name, "policy": policy, "start_depth_m": depth, "stand_m": length,
               "start_command": {"wob_n": start.wob_n, "omega_rad_s": start.rotary_speed_rad_s},
               "mismatch": {"friction": mismatch, "damping": -mismatch}, "metrics": result.metrics,
               "policy_report": result.policy,

@@ -15,6 +15,20 @@ from ..units import QuantityError, parse_quantity
 
 cli = typer.Typer(help="drilltwin: a digital twin for rotary drilling (RGD simulator, stability maps).",
                   no_args_is_help=True, add_completion=False)
+
+
+def _version(shown: bool) -> None:
+    if shown:
+        from importlib.metadata import version
+
+        typer.echo(f"drilltwin {version('drilltwin')}")
+        raise typer.Exit()
+
+
+@cli.callback()
+def _main(show_version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
+                                            help="Print the version and exit.")) -> None:
+    """drilltwin: a digital twin for rotary drilling."""
 console = Console(stderr=True)
 DEFAULT_SCENARIO = Path(__file__).resolve().parents[3] / "examples" / "thesis_8.5in.yaml"
 

@@ -36,8 +36,9 @@ def optimize_cmd(
     epsilon: Optional[str] = typer.Option(None, help="Override the intrinsic specific energy ε, e.g. '250 MPa'."),
     sigma: Optional[str] = typer.Option(None, help="Override the contact strength σ, e.g. '170 MPa'."),
     wear_flat: Optional[str] = typer.Option(None, help="Override the bit's wear-flat length l, e.g. '2 mm'."),
-    wob_min: str = typer.Option("1 t", help="Lowest surface WOB to consider."),
-    speed_min: str = typer.Option("40 rpm", help="Lowest surface rotary speed to consider."),
+    wob_min: Optional[str] = typer.Option(None, help="Lowest surface WOB to consider (default: the rig's min_wob)."),
+    speed_min: Optional[str] = typer.Option(None, help="Lowest surface rotary speed to consider (default: the "
+                                                       "rig's min_rotary_speed)."),
     as_json: bool = typer.Option(False, "--json", help="Print the result as JSON on stdout."),
 ) -> None:
     """Static set-point optimiser (advisory, and the auto-driller's fallback): steady drilling of
@@ -54,8 +55,9 @@ def optimize_cmd(
                         quantity(sigma, "pressure", "--sigma", bit.sigma_pa))
     bit = replace(bit, wear_flat_m=quantity(wear_flat, "length", "--wear-flat", bit.wear_flat_m))
     try:
-        limits = SetpointLimits.from_rig(sc.rig, quantity(wob_min, "force", "--wob-min", 0.0),
-                                         quantity(speed_min, "angular_speed", "--speed-min", 0.0))
+        limits = SetpointLimits.from_rig(sc.rig.with_values(
+            min_wob=quantity(wob_min, "force", "--wob-min", sc.rig.min_wob),
+            min_rotary_speed=quantity(speed_min, "angular_speed", "--speed-min", sc.rig.min_rotary_speed)))
         with console.status("stability band of the string and bit (cached per case) ..."):
             opt = optimize_setpoint(bit, case.string, limits, objective.value, margin, case.options)
     except InfeasibleSetpoint as exc:

@@ -20,7 +20,6 @@ import math
 import os
 import secrets
 import signal
-import socket
 import time
 from enum import Enum
 from pathlib import Path
@@ -54,53 +53,6 @@ def _fail(message: str, code: int = 2) -> typer.Exit:
 
 def _store_url(store: Optional[str], out: Path) -> str:
     return store or f"sqlite:///{(out / 'twin.db').absolute()}"
-
-
-class _Web:
-    """uvicorn in this event loop, on a socket bound here (a clear error if the port is taken);
-    signals are left to the command."""
-
-    def __init__(self, app, port: int):
-        import uvicorn
-
-        class Server(uvicorn.Server):
-            @contextlib.contextmanager
-            def capture_signals(self):
-                yield
-
-        self.sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        try:
-            self.sock.bind(("127.0.0.1", port))
-        except OSError as exc:
-            self.sock.close()
-            raise _fail(f"--port {port}: cannot listen on 127.0.0.1:{port} ({exc.strerror}); choose another port")
-        self.url = f"http://127.0.0.1:{self.sock.getsockname()[1]}"
-        self.server = Server(uvicorn.Config(app, log_level="warning", lifespan="off", timeout_graceful_shutdown=2))
-        self.task: asyncio.Task | None = None
-
-    async def start(self) -> str:
-        self.task = asyncio.get_running_loop().create_task(self.server.serve(sockets=[self.sock]))
-        for _ in range(200):
-            if self.server.started or self.task.done():
-                break
-            await asyncio.sleep(0.05)
-        if not self.server.started:
-            raise _fail(f"the dashboard did not start on {self.url}")
-        return self.url
-
-    async def stop(self) -> None:
-        if self.task is not None:
-            self.server.should_exit = True
-            with contextlib.suppress(Exception):
-                await asyncio.wait_for(self.task, 5.0)
-        self.sock.close()
-
-
-def _web_auth(user: str, password: str):
-    from ..web.auth import AuthConfig, Authenticator, hash_password
-
-    return Authenticator(AuthConfig(users={user: hash_password(password)}))
 
 
 def _stop_on_signals() -> asyncio.Event:
@@ -183,93 +135,48 @@ async def _drill(twin, side, duration: float, stop: asyncio.Event) -> str:
     return ended
 
 
-async def _demo(scenario, speedup: float, duration: float, autodriller: bool, port: int, out: Path,
-                store_url: str) -> dict:
-    from ..app import build_case
-    from ..control.envelope import EnvelopeLimits
-    from ..control.setpoint import SetpointLimits
-    from ..io.opcua_rig import RigClient, make_certificates
-    from ..io.store import masked, open_store
-    from ..io.wits0_net import Wits0Client
-    from ..twin import RigSettings
-    from ..twin._controller import StaticController
-    from ..twin.derived import DerivedSettings
-    from ..twin.hub import TwinHub
-    from ..twin.rig_side import RigSide, RigSideSettings
-    from ..twin.runtime import ScaledClock, Twin, TwinSettings, running, scaled_timing
-    from ..web.app import create_app
+async def _demo(scenario, options, duration: float) -> dict:
+    from ..io.store import masked
+    from ..live import demo_twin
 
     stop = _stop_on_signals()
-    out.mkdir(parents=True, exist_ok=True)
-    case = build_case(scenario)
-    certs = make_certificates(out / "pki")
-    ua_user, ua_password = "twin", secrets.token_urlsafe(16)
-    web_user, web_password = "driller", secrets.token_urlsafe(12)
-    epoch = float(int(time.time()))
-    rig_settings = RigSettings(epoch_s=epoch)
-    side_settings = RigSideSettings(speedup=speedup)
-    timing = scaled_timing(speedup, side_settings.frame_interval_s)
-    limits = EnvelopeLimits.from_scenario(scenario, wob_ramp_n_s=rig_settings.wob_ramp_n_s,
-                                          rotary_ramp_rad_s2=rig_settings.rotary_ramp_rad_s2,
-                                          data_deadline_s=timing["data_deadline_s"],
-                                          control_deadline_s=timing["control_deadline_s"], options=case.options)
-    hub = TwinHub()
-    web = _Web(create_app(hub, _web_auth(web_user, web_password)), port)   # fails early if the port is taken
-    controller = StaticController(case.bit, case.string, SetpointLimits.from_rig(scenario.rig), limits,
-                                  options=case.options) if autodriller else None
-    store = open_store(store_url)
-    side = RigSide(scenario, certs, {ua_user: ua_password}, side_settings, rig_settings)
-    client = None
-    well = f"demo-{time.strftime('%Y%m%dT%H%M%S')}"
+    with console.status("starting the virtual rig (OPC UA server), the dashboard and the auto-driller ..."):
+        starting = demo_twin(scenario, options)
+        try:
+            demo = await starting.__aenter__()
+        except ValueError as exc:
+            raise _fail(str(exc))
     try:
-        with console.status("starting the virtual rig (OPC UA server), the dashboard and the optimiser ..."):
-            await side.start()
-            url = await web.start()
-            client = RigClient(side.endpoint, username=ua_user, password=ua_password, certificates=certs)
-            await client.connect()
-        twin = Twin(scenario, store, hub, TwinSettings(well, control_period_s=timing["control_period_s"]),
-                    rig=client, controller=controller, limits=limits, clock=ScaledClock(speedup, epoch),
-                    derived=DerivedSettings(case.bit.radius_m * 2, rig_settings.nozzle_area_m2))
-        feed = Wits0Client("127.0.0.1", side.wits_port, wall_clock=twin.clock, backoff_initial_s=0.2,
-                           idle_timeout_s=5.0)
-        console.print(table(f"drilltwin demo: {scenario.name}, {speedup:g}× real time", {
-            "dashboard": f"{url}  (log in as {web_user} / {web_password} to act)",
+        side = demo.side
+        console.print(table(f"drilltwin demo: {scenario.name}, {demo.speedup:g}× real time", {
+            "dashboard": f"{demo.url}  (log in as {demo.web_user} / {demo.web_password} to act)",
             "WITS0 feed": f"tcp://127.0.0.1:{side.wits_port}",
-            "rig OPC UA": f"{side.endpoint}  (Basic256Sha256 SignAndEncrypt, user {ua_user} / {ua_password})",
-            "store": masked(store_url), "well": well, "certificates": str(out / "pki"),
-            "duration": f"{duration:g} s wall ({duration * speedup:g} s of rig time)"}))
-        initial = side.rig.active
-        async with running(twin, feed):
-            await _wait_for_frames(twin, stop)
-            if controller is not None:
-                decision = await twin.engage("demo")
-                if not decision.accepted:
-                    console.print(f"[yellow]auto-driller not engaged:[/yellow] {'; '.join(decision.reasons)}")
-            ended = await _drill(twin, side, duration, stop)
-        final = side.rig.active
-        summary = twin.summary().to_dict() | {
-            "ended": ended, "rig_time_s": side.rig.time_s, "speedup": speedup, "dashboard": url,
-            "store": masked(store_url), "frames_sent": side.sent,
-            "rig": {"initial_active_wob_n": initial[0], "initial_active_rotary_speed_rad_s": initial[1],
-                    "final_active_wob_n": final[0], "final_active_rotary_speed_rad_s": final[1],
-                    "hole_depth_m": side.rig.hole_depth_m, "refusals": list(side.server.refusals)}}
+            "rig OPC UA": f"{side.endpoint}  (Basic256Sha256 SignAndEncrypt, user {demo.ua_user} / {demo.ua_password})",
+            "auto-driller": demo.policy_note, "store": masked(demo.store_url), "well": demo.well,
+            "certificates": str(demo.certificates),
+            "duration": f"{duration:g} s wall ({duration * demo.speedup:g} s of rig time)"}))
+        try:
+            await demo.first_frames(FIRST_FRAME_TIMEOUT_S, stop)
+        except TimeoutError as exc:
+            raise _fail(str(exc), 4)
+        if demo.twin.controller is not None:
+            decision = await demo.engage("demo")
+            if not decision.accepted:
+                console.print(f"[yellow]auto-driller not engaged:[/yellow] {'; '.join(decision.reasons)}")
+        ended = await _drill(demo.twin, side, duration, stop)
     finally:
-        if client is not None:
-            with contextlib.suppress(Exception):
-                await client.disconnect()
-        await web.stop()
-        await side.stop()
-        if controller is not None:
-            controller.close()
-        store.close()
-    return summary
+        await starting.__aexit__(None, None, None)
+    return demo.summary() | {"ended": ended, "store": masked(demo.store_url)}   # after the last flush
 
 
 @cli.command("demo")
 def demo_cmd(
     well: Path = typer.Option(DEMO_WELL, help="Scenario YAML of the well (default: examples/demo_well.yaml, "
                               "the 8.5-in section of Volve 15/9-F-9 A)."),
-    speedup: float = typer.Option(30.0, min=1.0, max=200.0, help="Rig time per wall time."),
+    policy: str = typer.Option("nmpc", help="The auto-driller (a registered policy): nmpc on the rig's 10-Hz "
+                                            "OPC UA samples, static (the optimum on the 1-Hz frames), fixed, ..."),
+    speedup: Optional[float] = typer.Option(None, min=1.0, max=200.0, help="Rig time per wall time (default: 3 "
+                                                                           "for the NMPC, 30 otherwise)."),
     duration: float = typer.Option(120.0, min=1.0, help="How long to run, in wall seconds (rig time: × speedup)."),
     no_autodriller: bool = typer.Option(False, "--no-autodriller", help="Only watch and advise: write no set points."),
     port: int = typer.Option(8000, min=0, max=65535, help="Dashboard port on 127.0.0.1 (0: a free one)."),
@@ -278,14 +185,23 @@ def demo_cmd(
     as_json: bool = typer.Option(False, "--json", help="Print the summary as JSON on stdout."),
 ) -> None:
     """Run the whole loop on this machine: virtual rig → WITS0 → twin → OPC UA → rig, with the dashboard."""
+    from ..live import DemoOptions
+
     scenario = load(well)
-    summary = asyncio.run(_demo(scenario, speedup, duration, not no_autodriller, port, out, _store_url(store, out)))
-    rig = summary["rig"]
+    options = DemoOptions(policy=None if no_autodriller else policy, speedup=speedup, port=port, out=out,
+                          store_url=store)
+    summary = asyncio.run(_demo(scenario, options, duration))
+    rig, plant, solver = summary["rig"], summary["plant"], summary["solver"] or {}
     _report(summary, f"drilltwin demo: {summary['ended']}", as_json, {
-        "rig active set point, start → end": f"{rig['initial_active_wob_n'] / 1e3:.1f} → "
-                                             f"{rig['final_active_wob_n'] / 1e3:.1f} kN, "
-                                             f"{rig['initial_active_rotary_speed_rad_s'] * RPM:.0f} → "
-                                             f"{rig['final_active_rotary_speed_rad_s'] * RPM:.0f} rpm",
+        "auto-driller": f"{summary['policy'] or 'none'}: {summary['policy_note']}",
+        "plant: hole drilled (m), mean ROP (m/h)": f"{plant['drilled_m']:.2f}, {plant['mean_rop_m_s'] * 3600:.1f}",
+        "plant: stick-slip, share of on-bottom time": f"{plant['stuck_fraction_on_bottom']:.2%} "
+                                                      f"({plant['stuck_s']:.1f} s of {plant['on_bottom_s']:.0f} s)",
+        "NMPC solve p50 / p99 (ms)": (f"{solver['median_ms']:.1f} / {solver['p99_ms']:.1f}" if solver else "n/a"),
+        "rig active set point, engaged → end": f"{rig['initial_active_wob_n'] / 1e3:.1f} → "
+                                              f"{rig['final_active_wob_n'] / 1e3:.1f} kN, "
+                                              f"{rig['initial_active_rotary_speed_rad_s'] * RPM:.0f} → "
+                                              f"{rig['final_active_rotary_speed_rad_s'] * RPM:.0f} rpm",
         "dashboard (stopped)": summary["dashboard"], "store": summary["store"]})
 
 
@@ -313,7 +229,7 @@ def _certificates_in(folder: Path):
 
 async def _serve(scenario, wits: tuple[str, int], opcua: Optional[str], user: Optional[str], password: Optional[str],
                  certs_dir: Optional[Path], name: str, store_url: str, port: Optional[int], engage: bool,
-                 duration: Optional[float], as_json: bool) -> dict:
+                 duration: Optional[float], as_json: bool, policy: str = "nmpc") -> dict:
     from ..app import build_case
     from ..control.envelope import EnvelopeLimits
     from ..io.store import open_store
@@ -335,9 +251,9 @@ async def _serve(scenario, wits: tuple[str, int], opcua: Optional[str], user: Op
     store = open_store(store_url)
     try:
         if opcua is not None:
-            from ..control.setpoint import SetpointLimits
+            from ..control.policies import make_policy
             from ..io.opcua_rig import RigClient
-            from ..twin._controller import StaticController
+            from ..live import live_setup, rate_checked
 
             client = RigClient(opcua, username=user, password=password, certificates=_certificates_in(certs_dir))
             try:
@@ -345,19 +261,31 @@ async def _serve(scenario, wits: tuple[str, int], opcua: Optional[str], user: Op
             except Exception as exc:
                 client = None
                 raise _fail(f"OPC UA connection to {opcua} as {user!r} refused: {type(exc).__name__}: {exc}", 3)
-            controller = StaticController(case.bit, case.string, SetpointLimits.from_rig(scenario.rig), limits,
-                                          options=case.options)
+            setup = live_setup(scenario)
+            controller, note = rate_checked(make_policy(policy, setup), setup, await client.surface_rate_hz())
+            console.print(f"auto-driller: {note}")
         hub = TwinHub()
         twin = Twin(scenario, store, hub, TwinSettings(name, control_period_s=timing["control_period_s"]),
                     rig=client, controller=controller, limits=limits,
                     on_flush=lambda acked, last: emit({"event": "flush", "acknowledged": acked, "last_index": last}))
+        if client is not None:
+            client.on_link = twin.rig_link_changed
+        if controller is not None and controller.sample_rate_hz:
+            await client.subscribe_surface(lambda sample: twin.sample(sample.t_s, sample.values),
+                                           period_s=1.0 / controller.sample_rate_hz)
         emit({"event": "started", "well": name, "resume_after": twin.resume_after})
         if port is not None:
             from ..web.app import create_app
+            from ..web.auth import AuthConfig, Authenticator, hash_password
+            from ..web.server import WebServer
 
             given = os.environ.get(WEB_PASSWORD_ENV)
             web_password = given or secrets.token_urlsafe(12)
-            web = _Web(create_app(hub, _web_auth("driller", web_password)), port)
+            try:
+                web = WebServer(create_app(hub, Authenticator(AuthConfig(users={"driller": hash_password(
+                    web_password)}))), port)
+            except ValueError as exc:
+                raise _fail(str(exc))
             url = await web.start()
             shown = f"from ${WEB_PASSWORD_ENV}" if given else web_password
             console.print(f"dashboard on {url} (log in as driller, password {shown}, to act)")
@@ -395,6 +323,8 @@ def serve_cmd(
     port: int = typer.Option(8000, min=0, max=65535, help="Dashboard port on 127.0.0.1 (0: a free one)."),
     no_web: bool = typer.Option(False, "--no-web", help="No dashboard."),
     engage: bool = typer.Option(False, "--engage", help="Engage the auto-driller at start (needs --opcua)."),
+    policy: str = typer.Option("nmpc", help="The auto-driller (with --opcua): nmpc if the rig offers 10-Hz surface "
+                                            "samples (else the static optimum, with the reason), static, fixed, ..."),
     duration: Optional[float] = typer.Option(None, min=0.1, help="Stop after this many wall seconds (default: run "
                                                                  "until interrupted)."),
     as_json: bool = typer.Option(False, "--json", help="JSON lines on stdout: started, every flush (acknowledged "
@@ -414,7 +344,8 @@ def serve_cmd(
     if store is None:
         out.mkdir(parents=True, exist_ok=True)
     summary = asyncio.run(_serve(scenario, _host_port(wits), opcua, user, password, certs, name or scenario.name,
-                                 _store_url(store, out), None if no_web else port, engage, duration, as_json))
+                                 _store_url(store, out), None if no_web else port, engage, duration, as_json,
+                                 policy))
     if as_json:
         typer.echo(json.dumps({"event": "summary"} | summary, default=str))
     else:

@@ -55,7 +55,7 @@ def _field(loc: tuple[str | int, ...]) -> FieldInfo | None:
     return info
 
 
-def _describe(error: dict[str, Any]) -> str:
+def describe_error(error: dict[str, Any]) -> str:
     """One pydantic error as 'path = value: message', with the field's unit and range."""
     path = _path(error["loc"])
     cause = error.get("ctx", {}).get("error")
@@ -74,8 +74,9 @@ def _describe(error: dict[str, Any]) -> str:
     return f"{path}{shown}: {error['msg']}{about}"
 
 
-def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate a scenario YAML file; ConfigError naming the file and field paths."""
+def read_mapping(path: str | Path) -> dict:
+    """The YAML file at `path` as a mapping of scenario fields; ConfigError naming the file if it
+    is not valid YAML or not a mapping."""
     source = str(path)
     try:
         data = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
@@ -83,7 +84,14 @@ def load_scenario(path: str | Path) -> Scenario:
         raise ConfigError(source, [f"not valid YAML: {exc}"]) from None
     if not isinstance(data, dict):
         raise ConfigError(source, [f"expected a mapping of scenario fields, got {type(data).__name__}"])
+    return data
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario YAML file; ConfigError naming the file and field paths."""
+    source = str(path)
+    data = read_mapping(path)
     try:
         return Scenario.model_validate(data)
     except ValidationError as exc:
-        raise ConfigError(source, [_describe(e) for e in exc.errors()]) from exc
+        raise ConfigError(source, [describe_error(e) for e in exc.errors()]) from exc

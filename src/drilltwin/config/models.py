@@ -12,8 +12,8 @@ from pydantic import Field, ValidationInfo, field_validator, model_validator
 from drilltwin.config.catalogue import Tubular, catalogue, check_id_below_od
 from drilltwin.config.formation import Formation
 from drilltwin.config.types import (
-    AngularSpeed, ConfigModel, Density, Force, Length, LinearWeight, NonNegativeForce,
-    NonNegativeLength, NonNegativePressure, Pressure, Time, Torque, Viscosity, with_field_unit,
+    AngularAcceleration, AngularSpeed, ConfigModel, Density, Force, ForceRate, Length, LinearWeight,
+    NonNegativeForce, NonNegativeLength, NonNegativePressure, Pressure, Time, Torque, Viscosity, with_field_unit,
 )
 from drilltwin.physics.bit_rock import BitRock
 from drilltwin.physics.drillstring import Lumping, LumpedString, Section, SectionKind, lump_string
@@ -214,13 +214,63 @@ class WellConfig(ConfigModel):
         return self
 
 
+MAX_WOB_RAMP_N_S = 1e6
+"""Upper end of the valid WOB ramp [N/s] (1 MN/s: the whole WOB range in well under a second;
+anything faster is a unit slip)."""
+MAX_ROTARY_RAMP_RAD_S2 = 100.0
+"""Upper end of the valid rotary ramp [rad/s²] (about 950 rpm/s, beyond any top drive turning a
+string; anything faster is a unit slip)."""
+
+
 class RigLimits(ConfigModel):
-    """What the rig can deliver."""
+    """What the rig can deliver, and the one copy of its numbers: the safety envelope
+    (`EnvelopeLimits.from_scenario`), the NMPC (`nmpc.Limits.from_rig`), the set-point optimiser
+    (`SetpointLimits.from_rig`), the closed loop's check and the virtual rig all take theirs
+    from here. The ramps bound how fast a set point may change; min_wob and min_rotary_speed
+    are the floor of the auto-driller's operating range (below them it does not drill)."""
 
     max_hook_load: Force = Field(description="Maximum hook load [N], > 0")
     max_wob: Force = Field(description="Maximum weight on bit [N], > 0")
     max_rotary_speed: AngularSpeed = Field(description="Maximum surface rotary speed [rad/s], > 0")
     max_torque: Torque = Field(description="Maximum surface torque [N·m], > 0")
+    wob_ramp: ForceRate = Field(20e3, description="Fastest change of the WOB set point [N/s], "
+                                                  "0 < ramp <= 1 MN/s (default 20 kN/s)")
+    rotary_ramp: AngularAcceleration = Field(2.0, description="Fastest change of the rotary-speed set point "
+                                                              "[rad/s²], 0 < ramp <= 100 rad/s² (default 2 "
+                                                              "rad/s², 19 rpm/s)")
+    min_wob: Force = Field(50e3, description="Lowest WOB the auto-driller sets [N], 0 < min_wob < max_wob "
+                                             "(default 50 kN)")
+    min_rotary_speed: AngularSpeed = Field(5.0, description="Lowest rotary speed the auto-driller sets "
+                                                            "[rad/s], 0 < min < max_rotary_speed "
+                                                            "(default 5 rad/s, 48 rpm)")
+
+    @model_validator(mode="after")
+    def _ranges(self) -> RigLimits:
+        if self.wob_ramp > MAX_WOB_RAMP_N_S:
+            raise ValueError(f"wob_ramp {with_field_unit(self.wob_ramp, 'N/s', 'kN/s')} is out of range; "
+                             f"valid range 0 < wob_ramp <= {MAX_WOB_RAMP_N_S:g} N/s")
+        if self.rotary_ramp > MAX_ROTARY_RAMP_RAD_S2:
+            raise ValueError(f"rotary_ramp {with_field_unit(self.rotary_ramp, 'rad/s**2', 'rpm/s')} is out of "
+                             f"range; valid range 0 < rotary_ramp <= {MAX_ROTARY_RAMP_RAD_S2:g} rad/s²")
+        if self.min_wob >= self.max_wob:
+            raise ValueError(f"min_wob {with_field_unit(self.min_wob, 'N', 'kN')} must be below max_wob "
+                             f"{with_field_unit(self.max_wob, 'N', 'kN')}; valid range 0 < min_wob < max_wob")
+        if self.min_rotary_speed >= self.max_rotary_speed:
+            raise ValueError(f"min_rotary_speed {with_field_unit(self.min_rotary_speed, 'rad/s', 'rpm')} must "
+                             f"be below max_rotary_speed {with_field_unit(self.max_rotary_speed, 'rad/s', 'rpm')}; "
+                             "valid range 0 < min_rotary_speed < max_rotary_speed")
+        return self
+
+    def with_values(self, **changes: float | str) -> RigLimits:
+        """A validated copy with the given fields changed (SI numbers or strings with units)."""
+        return RigLimits.model_validate(self.model_dump() | changes)
+
+    def torque_limit(self, margin: float = 0.0) -> float:
+        """The surface torque a controller plans to [N·m]: max_torque less `margin` [-],
+        0 <= margin < 1 (the envelope itself holds max_torque)."""
+        if not (isinstance(margin, (int, float)) and 0 <= margin < 1):
+            raise ValueError(f"torque_margin = {margin!r}: valid range 0 <= margin < 1")
+        return self.max_torque * (1 - margin)
 
 
 class SimulationConfig(ConfigModel):

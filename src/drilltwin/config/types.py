@@ -14,8 +14,8 @@ from pydantic import BaseModel, BeforeValidator, ConfigDict, ValidationInfo, Wit
 from drilltwin.units import KINDS, QuantityError, parse_quantity, to_unit
 
 __all__ = [
-    "AngularSpeed", "ConfigModel", "Density", "Force", "Length", "LinearWeight", "NonNegativeForce",
-    "NonNegativeLength", "NonNegativePressure", "Pressure", "PressureGradient", "Time",
+    "AngularAcceleration", "AngularSpeed", "ConfigModel", "Density", "Force", "ForceRate", "Length",
+    "LinearWeight", "NonNegativeForce", "NonNegativeLength", "NonNegativePressure", "Pressure", "PressureGradient", "Time",
     "Torque", "Viscosity", "quantity", "with_field_unit",
 ]
 
@@ -57,10 +57,12 @@ Length = quantity("length")
 NonNegativeLength = quantity("length", allow_zero=True)
 Force = quantity("force")
 NonNegativeForce = quantity("force", allow_zero=True)
+ForceRate = quantity("force_rate")
 Pressure = quantity("pressure")
 NonNegativePressure = quantity("pressure", allow_zero=True)
 PressureGradient = quantity("pressure_gradient")
 AngularSpeed = quantity("angular_speed")
+AngularAcceleration = quantity("angular_acceleration")
 Density = quantity("density")
 LinearWeight = quantity("linear_weight")
 Viscosity = quantity("viscosity")

@@ -21,8 +21,12 @@ held and each reason names the limit, the value and the bound. Limits, in the or
    torque read over the last `torque_window_s` (longer than the string's torsional period, so
    that a stick-slip swing read near its trough cannot loosen the bound); the hook-load limit,
    HL_now − (W − W_now) <= HL_max. A rig already beyond one of these three must move back:
-   any step from the last safe command towards the limit passes (within the ramp); holding the
-   command, or moving further away, is refused.
+   any step from the last safe command towards the limit passes (within the ramp); a proposal
+   that holds the command, or moves further away, and breaks none of the other bounds is
+   replaced by the largest step back the ramp allows (MODIFIED, with the reasons), as holding
+   would keep the rig beyond the limit (a controller that does not see the state, e.g. one
+   holding its set point while it computes, must not lock the rig there). (With clamp=True the
+   nearest WOB inside is taken instead, as for every bound.)
    On rotary speed: hard limit and ramp.
 W_now, T_now, HL_now, ROP and Ω are the latest values of the rig's frames.
 With clamp=True (an explicit mode) a proposal outside the bounds is moved to the nearest value
@@ -94,7 +98,8 @@ def _check(name: str, value: float, ok: bool, valid: str) -> float:
 @dataclass(frozen=True)
 class EnvelopeLimits:
     """max_*: hard limits [N, rad/s, N·m, N]; *_ramp_*: largest set-point change per second
-    [N/s, rad/s²]; data_deadline_s, control_deadline_s: watchdog deadlines [s];
+    [N/s, rad/s²] (all six the rig's: build it with `from_scenario`); the envelope's own
+    extras: data_deadline_s, control_deadline_s: watchdog deadlines [s];
     founder_doc_per_rev_m: largest depth of cut per revolution d_max [m] (None: no founder
     limit); wob_per_doc_n_m: ξεa, WOB per depth of cut [N/m]; torque_per_wob_m: a/(2ξ),
     torque per WOB [m]; torque_window_s: the torque bound reads the peak over this window [s]
@@ -119,18 +124,18 @@ class EnvelopeLimits:
                 _check(name, value, value > 0, "> 0")
 
     @classmethod
-    def from_scenario(cls, scenario: Scenario, *, wob_ramp_n_s: float = 10e3, rotary_ramp_rad_s2: float = 0.5,
-                      data_deadline_s: float = 2.0, control_deadline_s: float = 2.0,
+    def from_scenario(cls, scenario: Scenario, *, data_deadline_s: float = 2.0, control_deadline_s: float = 2.0,
                       options: RGDOptions = RGDOptions()) -> EnvelopeLimits:
-        """Hard limits from scenario.rig; the founder point at the simulator's depth-of-cut cap
+        """Hard limits and ramps from scenario.rig (config RigLimits, the one source of the
+        rig's numbers); the deadlines [s] as given; the founder point at the simulator's depth-of-cut cap
         (blades × options.doc_cap_per_blade_m); ξεa with the softest layer's ε (the lowest
         founder ceiling: conservative)."""
         rig = scenario.rig
         bit = scenario.bit_rock(scenario.simulation.start_depth)
         softest = bit.with_rock(min(layer.epsilon for layer in scenario.formation.layers), bit.sigma_pa)
         cap = options.doc_cap_per_blade_m
-        return cls(rig.max_wob, rig.max_rotary_speed, rig.max_torque, rig.max_hook_load, wob_ramp_n_s,
-                   rotary_ramp_rad_s2, data_deadline_s, control_deadline_s,
+        return cls(rig.max_wob, rig.max_rotary_speed, rig.max_torque, rig.max_hook_load, rig.wob_ramp,
+                   rig.rotary_ramp, data_deadline_s, control_deadline_s,
                    None if cap is None else bit.blades * cap, cutting_wob(softest, 1.0),
                    cutting_torque(bit, 1.0) / cutting_wob(bit, 1.0))
 
@@ -146,6 +151,7 @@ class SafetyEnvelope:
         self._seen: dict[str, tuple[float, float]] = {}
         self._torques: deque[tuple[float, float]] = deque()   # (time, surface torque) over torque_window_s
         self._halt: tuple[Status, str] | None = None
+        self.proposals_expected = True
 
     def _valid_initial(self, command: Command) -> Command:
         lim = self.limits
@@ -177,6 +183,12 @@ class SafetyEnvelope:
         self._halt = None
         log.info("envelope: re-armed at %s", command)
 
+    def expect_proposals(self, now: float, expected: bool) -> None:
+        """Whether the missed-control-deadline watchdog runs: an auto-driller proposes every
+        control period; a driller by hand sends a set point when he wants (the stale-data and
+        limit checks run either way). Its clock restarts at now [s]."""
+        self.proposals_expected, self._last_proposal = bool(expected), _check("now", now, True, "a finite time [s]")
+
     def watch(self, now: float, state: Frame) -> Decision:
         """The watchdog without a proposal (call it from a timer): TRIPPED, DISENGAGED or HOLDING."""
         return self._supervise(now, state) or Decision(False, self._last, (), Status.HOLDING)
@@ -193,14 +205,18 @@ class SafetyEnvelope:
         if bad:
             return self._refuse(proposal, bad)
         dt = min(max(now - self._last_time, 0.0), self.limits.control_deadline_s)
-        wob_bounds, refusals = self._wob_bounds(dt)
+        wob_bounds, refusals, beyond = self._wob_bounds(dt)
         if refusals:
             return self._refuse(proposal, refusals)
         new_wob, wob_reasons = _inside(wob, "WOB", "N", wob_bounds)
         new_speed, speed_reasons = _inside(speed, "rotary speed", "rad/s", self._speed_bounds(dt))
         reasons = wob_reasons + speed_reasons
-        if new_wob is None or new_speed is None or (reasons and not self.clamp):
+        moved_back = bool(beyond and wob_reasons) and not speed_reasons and all(r.startswith(beyond) for r in wob_reasons)
+        if new_wob is None or new_speed is None or (reasons and not (self.clamp or moved_back)):
             return self._refuse(proposal, reasons)
+        if moved_back and not self.clamp:      # as far back as the ramp (and the other bounds) allow
+            new_wob = max(b[1] for b in wob_bounds)
+            reasons.append(f"moved back at the WOB ramp to {new_wob:.6g} N")
         new = Command(new_wob, new_speed)
         self._last, self._last_time = new, now
         if reasons:
@@ -256,7 +272,7 @@ class SafetyEnvelope:
                            f"more than the deadline {deadline:.3g} s")
                 return
         silence = now - self._last_proposal
-        if silence > self.limits.control_deadline_s:
+        if self.proposals_expected and silence > self.limits.control_deadline_s:
             self._trip(f"watchdog: missed control deadline: no proposal for {silence:.3g} s, "
                        f"deadline {self.limits.control_deadline_s:.3g} s")
 
@@ -276,22 +292,26 @@ class SafetyEnvelope:
     def _value(self, name: str) -> float:
         return self._seen[name][1]
 
-    def _wob_bounds(self, dt: float) -> tuple[list[tuple[str, float, float]], list[str]]:
-        """[(limit, low, high)] for WOB [N]; and refusals when a bound cannot be formed."""
+    def _wob_bounds(self, dt: float) -> tuple[list[tuple[str, float, float]], list[str], tuple[str, ...]]:
+        """[(limit, low, high)] for WOB [N]; refusals when a bound cannot be formed; and the
+        state limits (torque, hook load, founder point) the rig's last safe command is beyond."""
         lim = self.limits
         w_now, last = self._value("wob"), self._last.wob_n
         step = lim.wob_ramp_n_s * dt
         # a rig already beyond a limit of its state (torque, hook load, founder point) may only
-        # move back towards it (at any rate the ramp allows); holding or going further is refused
+        # move back towards it (at any rate the ramp allows)
         below, above = last * (1 - 2 * _SLACK), last * (1 + 2 * _SLACK)
         peak = self._peak_torque()
+        torque_high = w_now + (lim.max_torque_nm - peak) / lim.torque_per_wob_m
+        hook_low = w_now - (lim.max_hook_load_n - self._value("hook_load"))
+        torque = f"surface torque limit (peak {peak:.6g} N·m over {lim.torque_window_s:g} s)"
         bounds = [("rig WOB limit", 0.0, lim.max_wob_n),
                   (f"WOB ramp {lim.wob_ramp_n_s:.6g} N/s over {dt:.3g} s", last - step, last + step),
-                  (f"surface torque limit (peak {peak:.6g} N·m over {lim.torque_window_s:g} s)", -math.inf,
-                   max(w_now + (lim.max_torque_nm - peak) / lim.torque_per_wob_m, below)),
-                  ("hook-load limit", min(w_now - (lim.max_hook_load_n - self._value("hook_load")), above), math.inf)]
+                  (torque, -math.inf, max(torque_high, below)),
+                  ("hook-load limit", min(hook_low, above), math.inf)]
+        beyond = [label for label, out in ((torque, torque_high < below), ("hook-load limit", hook_low > above)) if out]
         if lim.founder_doc_per_rev_m is None:
-            return bounds, []
+            return bounds, [], tuple(beyond)
         rop, speed = self._value("rop"), self._value("rotary_speed")
         if rop <= 0:
             doc = 0.0
@@ -299,11 +319,13 @@ class SafetyEnvelope:
             doc = 2 * math.pi * rop / speed
         else:
             return bounds, [f"founder point: depth of cut unknown (ROP {rop:.6g} m/s at rotary speed "
-                            f"{speed:.6g} rad/s)"]
+                            f"{speed:.6g} rad/s)"], tuple(beyond)
         ceiling = w_now + lim.wob_per_doc_n_m * (lim.founder_doc_per_rev_m - doc)
-        bounds.append((f"founder point (depth of cut {doc * 1e3:.4g} mm/rev, limit "
-                       f"{lim.founder_doc_per_rev_m * 1e3:.4g} mm/rev)", -math.inf, max(ceiling, below)))
-        return bounds, []
+        founder = f"founder point (depth of cut {doc * 1e3:.4g} mm/rev, limit {lim.founder_doc_per_rev_m * 1e3:.4g} mm/rev)"
+        bounds.append((founder, -math.inf, max(ceiling, below)))
+        if ceiling < below:
+            beyond.append(founder)
+        return bounds, [], tuple(beyond)
 
     def _speed_bounds(self, dt: float) -> list[tuple[str, float, float]]:
         lim = self.limits

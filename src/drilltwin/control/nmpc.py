@@ -50,12 +50,16 @@ import math
 import time
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
 
 from . import _solvers
 from .ocp_model import I_DEPTH, I_ROP, I_SPEED, ControlModel, Rock
+
+if TYPE_CHECKING:
+    from ..config.models import RigLimits
 
 log = logging.getLogger(__name__)
 
@@ -70,12 +74,19 @@ def _positive(name: str, value: float) -> None:
         raise ValueError(f"{name} = {value!r}: must be a finite number > 0")
 
 
+OWN_LIMITS = ("bit_speed_min_rad_s", "bit_speed_max_rad_s", "doc_max_m")
+"""The fields of Limits that are the NMPC's, not the rig's."""
+
+
 @dataclass(frozen=True)
 class Limits:
-    """Operating envelope [SI]. Inputs: surface WOB W0 [N] and rotary speed Ω0 [rad/s] with
-    rate limits [N/s, rad/s²]; bit speed floor and ceiling [rad/s]; depth of cut per blade
-    [m]; surface torque [N·m]. Defaults: thesis ranges (5-30 t, rig 200 rpm) and the rig of
-    examples/thesis_8.5in.yaml; the rates are typical auto-driller/top-drive ramps."""
+    """Operating envelope [SI]. From the rig (`from_rig`, config RigLimits): surface WOB W0 [N]
+    and rotary speed Ω0 [rad/s] ranges with their rate limits [N/s, rad/s²] and the surface
+    torque [N·m] (the rig's less a margin). The NMPC's own: bit speed floor and ceiling [rad/s]
+    (no backward rotation, no overspeed) and depth of cut per blade [m]. Defaults, for the
+    controller on its own: `Limits.from_rig` of examples/thesis_8.5in.yaml (rig 300 kN, 200 rpm,
+    40 kN·m, RigLimits' default ramps and floor; tests/control/test_one_source_of_limits.py
+    holds them equal)."""
 
     wob_min_n: float = 50e3
     wob_max_n: float = 300e3
@@ -97,11 +108,16 @@ class Limits:
                 raise ValueError(f"{lo} = {getattr(self, lo)!r} must be < {hi} = {getattr(self, hi)!r}")
 
     @classmethod
-    def from_rig(cls, rig, **overrides) -> Limits:
-        """Limits with the rig's max WOB [N], rotary speed [rad/s] and torque [N·m]
-        (a `config` RigLimits); other fields default or as given."""
-        base = {"wob_max_n": rig.max_wob, "speed_max_rad_s": rig.max_rotary_speed, "torque_max_nm": rig.max_torque}
-        return cls(**(base | overrides))
+    def from_rig(cls, rig: RigLimits, *, torque_margin: float = 0.0, **own: float) -> Limits:
+        """The NMPC's view of the rig's limits (a `config` RigLimits): its WOB and rotary-speed
+        ranges [N, rad/s] and ramps [N/s, rad/s²], its torque less torque_margin [-]; own: the
+        NMPC's own bounds (OWN_LIMITS), default or as given."""
+        rig_fields = set(own) - set(OWN_LIMITS)
+        if rig_fields:
+            raise ValueError(f"{', '.join(sorted(rig_fields))}: not the NMPC's own limits ({', '.join(OWN_LIMITS)}); "
+                             "the rig's numbers come from the scenario's rig limits")
+        return cls(rig.min_wob, rig.max_wob, rig.min_rotary_speed, rig.max_rotary_speed, rig.wob_ramp,
+                   rig.rotary_ramp, torque_max_nm=rig.torque_limit(torque_margin), **own)
 
     def rates(self) -> np.ndarray:
         """(WOB rate [N/s], speed rate [rad/s²])."""
@@ -199,6 +215,12 @@ class Plan:
     status: str
     fallback: str | None
     iterations: int
+
+    def path(self, now_s: float, dt_s: float) -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]:
+        """The planned inputs over the horizon as (t [s] from now_s every dt_s, W0 [N], Ω0 [rad/s])."""
+        n = len(self.inputs)
+        return (tuple(now_s + dt_s * k for k in range(n)), tuple(float(u[0]) for u in self.inputs),
+                tuple(float(u[1]) for u in self.inputs))
 
 
 @dataclass

@@ -1,14 +1,9 @@
-"""The four drillers the auto-driller benchmark compares, behind one small interface, and their
-wiring to a scenario.
+"""The built-in drillers behind the one policy contract (`control.policy`: start, propose ->
+Proposal, applied, report, close), registered by name, and their wiring to a scenario (`Setup`).
 
-A policy is asked every control interval:
-    start(now, reading, command)   once, at t = 0, with the command the rig runs at;
-    propose(now, reading) -> Command   the set point it wants (W0 [N], Ω0 [rad/s]);
-    applied(command, accepted)     what the safety envelope let through;
-    report() -> dict               its own figures (the NMPC's solve statistics).
-Every policy keeps its proposals inside the operating limits and ramp rates (`nmpc.Limits`:
-the same numbers for all four and for the envelope), so that nothing it proposes is
-refused for a bound or a ramp. The policies see only the rig sensors (`sensors.Reading`).
+Every policy keeps its proposals inside the operating limits and ramp rates (`nmpc.Limits`,
+derived from the scenario's rig limits like the envelope's, the optimiser's and the closed
+loop's check), so that nothing it proposes is refused for a bound or a ramp. The policies see only the rig sensors (`sensors.Reading`).
 
 1. "fixed": the thesis's starting set point, held (`HoldPolicy`).
 2. "best-fixed": the best set point that violates nothing and shows no stick-slip or bit
@@ -24,8 +19,10 @@ refused for a bound or a ramp. The policies see only the rig sensors (`sensors.R
 
 from __future__ import annotations
 
+import concurrent.futures
 import logging
 import math
+import multiprocessing
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Callable
 
@@ -36,14 +33,17 @@ from ..estimate.ekf import RockBitEKF
 from ..io.channels import Frame
 from ..physics.bit_rock import BitRock
 from ..physics.drillstring import LumpedString
-from ..sim.closed_loop import ClosedLoopResult, LoopLimits, LoopSettings, Mismatch, plant_physics, run_closed_loop
+from ..physics.torsional_chain import TorsionalString
+from ..sim.closed_loop import ClosedLoopResult, LoopSettings, Mismatch, plant_physics, run_closed_loop
 from ..sim.rgd import Layers, RGDSimulator
 from ..sim.rgd_model import RGDOptions
+from ..sim.top_drive import TopDrive, drive_on_string
 from ._drill_off import DrillOffScan, drill_off_scan
 from .envelope import Command, EnvelopeLimits, SafetyEnvelope
 from .nmpc import NMPC, Limits, NMPCOptions, Weights
 from .observer import EKF
 from .ocp_model import I_DEPTH, ControlModel, Rock
+from .policy import BasePolicy, Proposal, policy_factory, register
 from .sensors import Reading, RigSensors, SensorSpec, string_weight_in_mud_n
 from .setpoint import InfeasibleSetpoint, SetpointLimits, StabilityTable, optimize_setpoint, stability_table
 
@@ -52,7 +52,6 @@ if TYPE_CHECKING:  # the application layer's case (drilltwin.app.build_case); no
 
 log = logging.getLogger(__name__)
 
-POLICIES = ("fixed", "best-fixed", "static", "nmpc")
 
 AUTODRILL_WEIGHTS = Weights(vibration=0.5)
 """The NMPC's cost weights here: its defaults with half the weight on the bit's departure from
@@ -81,10 +80,11 @@ class _Ramp:
         self.start(now, command)
 
 
-class HoldPolicy:
+class HoldPolicy(BasePolicy):
     """Go to `target` at the ramp limits and hold it (policies 1 and 2)."""
 
     def __init__(self, name: str, target: Command, limits: Limits, info: dict | None = None):
+        super().__init__()
         self.name, self.target, self._ramp = name, target, _Ramp(limits)
         self._info = info or {}
         self._now = 0.0
@@ -92,9 +92,11 @@ class HoldPolicy:
     def start(self, now: float, reading: Reading, command: Command) -> None:
         self._ramp.start(now, command)
 
-    def propose(self, now: float, reading: Reading) -> Command:
+    def propose(self, now: float, reading: Reading) -> Proposal:
         self._now = now
-        return self._ramp.toward(now, (self.target.wob_n, self.target.rotary_speed_rad_s))
+        cmd = self._ramp.toward(now, (self.target.wob_n, self.target.rotary_speed_rad_s))
+        return Proposal(cmd, f"{self.name}: holding W = {self.target.wob_n / 1e3:.1f} kN, "
+                             f"{self.target.rotary_speed_rad_s * 30 / math.pi:.0f} rpm")
 
     def applied(self, command: Command, accepted: bool) -> None:
         self._ramp.applied(self._now, command)
@@ -133,13 +135,17 @@ class StaticAdvisor:
 
 
 class _Advice:
-    """Advice from the advisor for the estimator's rock, renewed every period_s [s]."""
+    """Advice from the advisor for the estimator's rock, renewed every period_s [s]. With an
+    executor (live rigs), the advisor runs there and its answer is taken when it is ready, so that
+    a solve of seconds never holds up a control step; without one, in step with the caller."""
 
     def __init__(self, advisor: Callable[[Rock], Command], estimator: RockBitEKF, wear_flat_m: float,
-                 period_s: float):
+                 period_s: float, executor: concurrent.futures.Executor | None = None):
         if not (math.isfinite(period_s) and period_s > 0):
             raise ValueError(f"period_s = {period_s!r}: must be a finite number > 0 s")
         self.advisor, self.estimator, self.wear, self.period_s = advisor, estimator, wear_flat_m, period_s
+        self.executor = executor
+        self._job: tuple[float, Rock, concurrent.futures.Future] | None = None
         self.command: Command | None = None
         self.next_t = -math.inf
         self.history: list[tuple[float, float, float, float]] = []
@@ -150,28 +156,56 @@ class _Advice:
                                reading.rop_m_s)
 
     def due(self, now: float) -> bool:
+        """True when a new advice has just been taken (self.command)."""
+        if self._job is not None:
+            return self._collect()
         if now < self.next_t:
             return False
         self.next_t = now + self.period_s
         rock = rock_estimate(self.estimator, self.wear)
+        if self.executor is not None:
+            self._job = (now, rock, self.executor.submit(self.advisor, rock))
+            return False
         try:
-            self.command = self.advisor(rock)
+            command = self.advisor(rock)
         except InfeasibleSetpoint as exc:  # keep the last advice; say why
             log.warning("static advice at t = %.1f s infeasible for %s: %s", now, rock, exc)
             return False
-        self.history.append((now, rock.epsilon_pa, self.command.wob_n, self.command.rotary_speed_rad_s))
+        return self._take(now, rock, command)
+
+    def _collect(self) -> bool:
+        asked, rock, job = self._job
+        if not job.done():
+            return False
+        self._job = None
+        try:
+            command = job.result()
+        except Exception as exc:  # infeasible, or the worker died: keep the last advice; say why
+            log.warning("static advice asked at t = %.1f s for %s failed: %s: %s", asked, rock, type(exc).__name__,
+                        exc)
+            return False
+        return self._take(asked, rock, command)
+
+    def _take(self, now: float, rock: Rock, command: Command) -> bool:
+        self.command = command
+        self.history.append((now, rock.epsilon_pa, command.wob_n, command.rotary_speed_rad_s))
         return True
 
     def report(self) -> dict:
         return {"advice": [dict(zip(("t_s", "epsilon_pa", "wob_n", "omega_rad_s"), h)) for h in self.history]}
 
+    def close(self) -> None:
+        if self.executor is not None:
+            self.executor.shutdown(wait=False, cancel_futures=True)
 
-class AdvisoryPolicy:
+
+class AdvisoryPolicy(BasePolicy):
     """Policy 3: every period_s [s], the static optimum for the estimated rock; ramp to it."""
 
     name = "static"
 
     def __init__(self, advice: _Advice, limits: Limits):
+        super().__init__()
         self._advice, self._ramp = advice, _Ramp(limits)
         self._now = 0.0
 
@@ -180,12 +214,15 @@ class AdvisoryPolicy:
         self._advice.feed(reading)
         self._advice.due(now)
 
-    def propose(self, now: float, reading: Reading) -> Command:
+    def propose(self, now: float, reading: Reading) -> Proposal:
         self._now = now
         self._advice.feed(reading)
         self._advice.due(now)
-        target = self._advice.command or Command(*self._ramp.last)
-        return self._ramp.toward(now, (target.wob_n, target.rotary_speed_rad_s))
+        advice = self._advice.command
+        target = advice or Command(*self._ramp.last)
+        why = ("static advice for the estimated rock: W = {:.1f} kN, {:.0f} rpm".format(
+            advice.wob_n / 1e3, advice.rotary_speed_rad_s * 30 / math.pi) if advice else "no static advice yet: holding")
+        return Proposal(self._ramp.toward(now, (target.wob_n, target.rotary_speed_rad_s)), why)
 
     def applied(self, command: Command, accepted: bool) -> None:
         self._ramp.applied(self._now, command)
@@ -193,15 +230,21 @@ class AdvisoryPolicy:
     def report(self) -> dict:
         return self._advice.report()
 
+    def close(self) -> None:
+        self._advice.close()
 
-class NMPCPolicy:
+
+class NMPCPolicy(BasePolicy):
     """Policy 4: the NMPC from the observer's estimate toward the current stand's bottom; a new
-    stand is added when the estimated bit is within renew_m [m] of it (no stop at connections)."""
+    stand is added when the estimated bit is within renew_m [m] of it (no stop at connections).
+    It needs a fresh sample every control interval (10 Hz)."""
 
     name = "nmpc"
+    sample_rate_hz = 10.0
 
     def __init__(self, nmpc: NMPC, make_observer: Callable[[np.ndarray], EKF], advice: _Advice, stand_m: float,
                  renew_m: float = 0.5):
+        super().__init__()
         self.nmpc, self._make_observer, self._advice = nmpc, make_observer, advice
         self.stand_m, self.renew_m = stand_m, renew_m
         self._u = np.zeros(2)
@@ -213,8 +256,16 @@ class NMPCPolicy:
         return rock_estimate(self._advice.estimator, self._advice.wear)
 
     def _restart_observer(self, reading: Reading, rock: Rock) -> np.ndarray:
-        """A new observer at steady drilling at the applied command and the measured depth."""
-        q0 = self.nmpc.model.steady_state(float(self._u[0]), float(self._u[1]), rock, depth_m=reading.block_depth_m)
+        """A new observer at steady drilling at the applied command and the measured depth (for
+        the model's own rock if the estimated one gives no steady cutting there, e.g. a diverged
+        contact-force estimate)."""
+        u, depth = (float(self._u[0]), float(self._u[1])), reading.block_depth_m
+        try:
+            q0 = self.nmpc.model.steady_state(*u, rock, depth_m=depth)
+        except ValueError as exc:
+            log.warning("NMPC observer restart: %s for the estimated rock %s; starting from the model's rock", exc,
+                        rock)
+            q0 = self.nmpc.model.steady_state(*u, None, depth_m=depth)
         self.observer = self._make_observer(q0)
         return self.observer.step(reading.surface_measurement(), self._u, rock)
 
@@ -248,23 +299,33 @@ class NMPCPolicy:
         self.nmpc.reset(tuple(self._u))
         self.nmpc.warm_up(q, self.target_m, self._rock())
 
-    def propose(self, now: float, reading: Reading) -> Command:
+    def propose(self, now: float, reading: Reading) -> Proposal:
         q = self._estimate(reading)
         if self._advice.due(now):
             self.nmpc.safe_point = (self._advice.command.wob_n, self._advice.command.rotary_speed_rad_s)
         if q[I_DEPTH] > self.target_m - self.renew_m:
             self.target_m += self.stand_m
         plan = self.nmpc.step(q, self.target_m, self._rock())
-        return Command(*plan.u0)
+        self.solve_time_s, self.status = plan.solve_time_s, plan.status
+        self.plan = plan.path(now, self.nmpc.model.dt_s)
+        return Proposal(Command(*plan.u0), f"NMPC ({plan.status}, {plan.solve_time_s * 1e3:.0f} ms) toward "
+                                           f"{self.target_m:.1f} m")
 
     def applied(self, command: Command, accepted: bool) -> None:
         self._u = np.array([command.wob_n, command.rotary_speed_rad_s])
         if not accepted:  # the rig holds another command than the plan's: rate limits start from it
             self.nmpc.note_applied(tuple(self._u))
 
+    @property
+    def fallbacks(self) -> int:
+        return self.nmpc.stats.shifted + self.nmpc.stats.held
+
     def report(self) -> dict:
         return ({"solver": self.nmpc.stats.summary(), "startup_s": self.nmpc.startup_s,
                  "observer_resets": self.observer_resets} | self._advice.report())
+
+    def close(self) -> None:
+        self._advice.close()
 
 
 # --- wiring to a scenario -------------------------------------------------------------------
@@ -275,11 +336,15 @@ class Setup:
     model: the controllers' case (the scenario's bit with the rock at the start depth, its
     string); plant_bit/plant_string: the plant's (with the model mismatch); layers: the true
     formation (never given to a controller); start_depth_m, stand_m: the interval drilled;
-    start: the command at t = 0; limits: operating limits and ramps of every policy (and the
-    envelope's ramps); weight_in_mud_n: the string's buoyed weight [N] (for the hook load);
+    start: the command at t = 0; limits: operating limits and ramps of every policy (the NMPC's
+    view of scenario.rig, its torque less torque_margin [-], which the static advice also
+    plans to); weight_in_mud_n: the string's buoyed weight [N] (for the hook load);
     sensors: sensor noise and rate; settings: of the closed loop; dt_s: plant step [s]; perturbation:
     the bit-speed kick at t = 0 [-]; advice_period_s: of the static advice [s]; nmpc_options,
-    nmpc_weights: the NMPC's solver options and cost weights."""
+    nmpc_weights: the NMPC's solver options and cost weights; live: the policies drive a live
+    rig (the twin) on its clock, so that work taking seconds must run off the control path;
+    torque_margin: how far below the rig's torque the controllers plan [-] (the envelope holds
+    the rig's own)."""
 
     scenario: Scenario
     model: Case
@@ -298,14 +363,18 @@ class Setup:
     advice_period_s: float = 300.0
     nmpc_options: NMPCOptions = NMPCOptions()
     nmpc_weights: Weights = AUTODRILL_WEIGHTS
+    live: bool = False
+    chain: TorsionalString | None = None
+    top_drive: TopDrive | None = None
+    torque_margin: float = 0.1
 
     @classmethod
     def create(cls, scenario: Scenario, case: Case, *, stand_m: float, start_depth_m: float | None = None,
                start: Command | None = None, mismatch: Mismatch = Mismatch(), torque_margin: float = 0.1,
-               wob_rate_n_s: float = 20e3, speed_rate_rad_s2: float = 2.0, **kw) -> "Setup":
-        """From a scenario: operating limits = the rig's WOB and speed, the rig's torque less
-        torque_margin [-], and the ramps; interval [start_depth_m, + stand_m] inside the
-        formation; the bit's rock in the model is the layer's at the start depth; the plant
+               **kw) -> "Setup":
+        """From a scenario: operating limits = `Limits.from_rig` of scenario.rig (its WOB and
+        speed ranges and ramps, its torque less torque_margin [-]); interval [start_depth_m,
+        + stand_m] inside the formation; the bit's rock in the model is the layer's at the start depth; the plant
         step dt_s and the kick perturbation default to the scenario's simulation settings
         (the step must divide the control interval)."""
         depth = scenario.simulation.start_depth if start_depth_m is None else float(start_depth_m)
@@ -315,13 +384,9 @@ class Setup:
         if depth + stand_m > base + 1e-9 or depth < scenario.formation.top_m:
             raise ValueError(f"the interval {depth:g}-{depth + stand_m:g} m leaves the formation "
                              f"({scenario.formation.top_m:g}-{base:g} m); valid: start depth + stand <= {base:g} m")
-        if not 0 <= torque_margin < 1:
-            raise ValueError(f"torque_margin = {torque_margin!r}: valid range is 0 <= margin < 1")
         model = replace(case, bit=scenario.bit_rock(depth))
         plant_bit, plant_string = plant_physics(model.bit, case.string, mismatch)
-        rig = scenario.rig
-        limits = Limits.from_rig(rig, torque_max_nm=rig.max_torque * (1 - torque_margin),
-                                 wob_rate_n_s=wob_rate_n_s, speed_rate_rad_s2=speed_rate_rad_s2)
+        limits = Limits.from_rig(scenario.rig, torque_margin=torque_margin)
         sim = scenario.simulation
         start = start or Command(sim.wob, sim.rotary_speed)
         kw.setdefault("dt_s", sim.time_step)
@@ -330,16 +395,11 @@ class Setup:
         if abs(interval / kw["dt_s"] - round(interval / kw["dt_s"])) > 1e-9 * interval / kw["dt_s"]:
             raise ValueError(f"dt_s = {kw['dt_s']!r} s: must divide the control interval {interval!r} s")
         return cls(scenario, model, plant_bit, plant_string, case.layers, depth, float(stand_m), start, limits,
-                   string_weight_in_mud_n(scenario), **kw)
+                   string_weight_in_mud_n(scenario), torque_margin=torque_margin, **kw)
 
     @property
     def target_depth_m(self) -> float:
         return self.start_depth_m + self.stand_m
-
-    def loop_limits(self) -> LoopLimits:
-        rig = self.scenario.rig
-        return LoopLimits(rig.max_wob, rig.max_rotary_speed, self.limits.wob_rate_n_s, self.limits.speed_rate_rad_s2,
-                          rig.max_torque)
 
     def plant(self, wob_n: float, omega_rad_s: float, layers: Layers | None = None,
               depth_m: float | None = None) -> RGDSimulator:
@@ -347,7 +407,17 @@ class Setup:
         return RGDSimulator(self.plant_bit, self.plant_string, wob_n, omega_rad_s, dt_s=self.dt_s,
                             options=self.model.options, layers=layers or self.layers,
                             start_depth_m=self.start_depth_m if depth_m is None else depth_m,
-                            perturbation=self.perturbation)
+                            perturbation=self.perturbation, chain=self.chain, top_drive=self.top_drive)
+
+    def with_drive(self, kind: str) -> "Setup":
+        """This setup with a top drive of `kind` ("stiff" speed PI, "soft" SoftSpeed, "ztorque"
+        impedance matching) on the string's torsional chain in the plant (sim.top_drive); the
+        policies set the drive's speed set point as before."""
+        sc = self.scenario
+        chain, drive = drive_on_string(kind, sc.drill_string.sections_si(), sc.drill_string.damping_ratio,
+                                       sc.rig.max_torque)
+        string = replace(self.plant_string, k_torsion_nm_rad=chain.series_stiffness_nm_rad)
+        return replace(self, plant_string=string, chain=chain, top_drive=drive)
 
     def rig_sensors(self, plant: RGDSimulator, seed_offset: int = 0) -> RigSensors:
         return RigSensors(plant, self.weight_in_mud_n, replace(self.sensors, seed=self.sensors.seed + seed_offset))
@@ -364,12 +434,9 @@ class Setup:
         return out
 
     def advisor(self) -> StaticAdvisor:
-        rig = self.scenario.rig
-        lim = self.limits
         return StaticAdvisor(self.model.bit, self.model.string,
-                             SetpointLimits(lim.wob_min_n, rig.max_wob, lim.speed_min_rad_s, rig.max_rotary_speed,
-                                            lim.torque_max_nm),
-                             self.model.options, lim.doc_max_m)
+                             SetpointLimits.from_rig(self.scenario.rig, torque_margin=self.torque_margin),
+                             self.model.options, self.limits.doc_max_m)
 
     def stability_bands(self) -> list[tuple[str, StabilityTable]]:
         """The plant's stable speed band over WOB in each layer of the interval (for plots)."""
@@ -379,8 +446,11 @@ class Setup:
                 for _, eps, sig in self.interval_layers()]
 
     def advice(self) -> _Advice:
+        """The static advice on the online estimator; live, solved in a worker process."""
         est = RockBitEKF(self.model.bit, self.model.string, self.sensors.noise, options=self.model.options)
-        return _Advice(self.advisor(), est, self.model.bit.wear_flat_m, self.advice_period_s)
+        executor = (concurrent.futures.ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"))
+                    if self.live else None)
+        return _Advice(self.advisor(), est, self.model.bit.wear_flat_m, self.advice_period_s, executor)
 
     def scan(self, wobs_n, speeds_rad_s, hold_s: float = 60.0, progress=None) -> DrillOffScan:
         """The drill-off scan of every layer in the interval (plant copies holding each layer's rock)."""
@@ -400,31 +470,59 @@ DEFAULT_SCAN_WOBS_N = tuple(np.arange(60e3, 300e3 + 1, 20e3))
 DEFAULT_SCAN_SPEEDS_RPM = (100, 120, 140, 160, 180, 200)
 
 
-def make_policy(kind: str, setup: Setup, *, scan: DrillOffScan | None = None, progress=None):
-    """The policy `kind` (one of POLICIES) for the setup; best-fixed runs the drill-off scan
-    (default grid: 60-300 kN by 20 kN at 100-200 rpm, capped at the rig's limits) unless one is given."""
+@register("fixed")
+def fixed_policy(setup: Setup) -> HoldPolicy:
+    """The start set point, held."""
+    return HoldPolicy("fixed", setup.start, setup.limits)
+
+
+def best_fixed_policy(setup: Setup, scan: DrillOffScan | None = None, progress=None) -> HoldPolicy:
+    """The best set point of a drill-off scan (default grid: 60-300 kN by 20 kN at 100-200 rpm,
+    capped at the rig's limits), held."""
     lim = setup.limits
-    if kind == "fixed":
-        return HoldPolicy("fixed", setup.start, lim)
+    if scan is None:
+        rpm = 2 * math.pi / 60
+        speeds = [s * rpm for s in DEFAULT_SCAN_SPEEDS_RPM if s * rpm <= lim.speed_max_rad_s * (1 + 1e-9)]
+        wobs = [w for w in DEFAULT_SCAN_WOBS_N if w <= lim.wob_max_n]
+        scan = setup.scan(wobs, speeds, progress=progress)
+    target, rop = scan.best()
+    return HoldPolicy("best-fixed", target, lim, {"scan_rop_m_s": rop, "scan_points": len(scan.points)})
+
+
+register("best-fixed")(best_fixed_policy)
+
+
+@register("static")
+def static_policy(setup: Setup):
+    """The static optimum for the rock estimate: offline renewed every advice period in step
+    with the simulation (AdvisoryPolicy); live re-solved in a worker whenever the twin's
+    estimate moves (static_optimum.StaticController)."""
+    if setup.live:
+        from .static_optimum import StaticController
+
+        return StaticController(setup.model.bit, setup.model.string, setup.advisor().limits,
+                                (setup.limits.wob_rate_n_s, setup.limits.speed_rate_rad_s2), options=setup.model.options)
+    return AdvisoryPolicy(setup.advice(), setup.limits)
+
+
+@register("nmpc")
+def nmpc_policy(setup: Setup) -> NMPCPolicy:
+    """The NMPC auto-driller on its state observer, the static advice as its safe point."""
+    model = ControlModel(setup.model.bit, setup.model.string, setup.model.options,
+                         dt_s=setup.settings.control_interval_s)
+    nmpc = NMPC(model, setup.limits, setup.nmpc_options, setup.nmpc_weights,
+                u_start=(setup.start.wob_n, setup.start.rotary_speed_rad_s))
+    n = setup.sensors.noise
+    std = (n.wob_n, n.torque_nm, setup.sensors.block_depth_std_m)
+    return NMPCPolicy(nmpc, lambda q0: EKF(model, q0, measurement_std=std), setup.advice(), setup.stand_m)
+
+
+def make_policy(kind: str, setup: Setup, *, scan: DrillOffScan | None = None, progress=None):
+    """The registered policy `kind` (control.policy.policy_names()) for the setup; best-fixed
+    takes a drill-off scan (run here unless one is given)."""
     if kind == "best-fixed":
-        if scan is None:
-            rpm = 2 * math.pi / 60
-            speeds = [s * rpm for s in DEFAULT_SCAN_SPEEDS_RPM if s * rpm <= lim.speed_max_rad_s * (1 + 1e-9)]
-            wobs = [w for w in DEFAULT_SCAN_WOBS_N if w <= lim.wob_max_n]
-            scan = setup.scan(wobs, speeds, progress=progress)
-        target, rop = scan.best()
-        return HoldPolicy("best-fixed", target, lim, {"scan_rop_m_s": rop, "scan_points": len(scan.points)})
-    if kind == "static":
-        return AdvisoryPolicy(setup.advice(), lim)
-    if kind == "nmpc":
-        model = ControlModel(setup.model.bit, setup.model.string, setup.model.options,
-                             dt_s=setup.settings.control_interval_s)
-        nmpc = NMPC(model, lim, setup.nmpc_options, setup.nmpc_weights,
-                    u_start=(setup.start.wob_n, setup.start.rotary_speed_rad_s))
-        n = setup.sensors.noise
-        std = (n.wob_n, n.torque_nm, setup.sensors.block_depth_std_m)
-        return NMPCPolicy(nmpc, lambda q0: EKF(model, q0, measurement_std=std), setup.advice(), setup.stand_m)
-    raise ValueError(f"policy = {kind!r}: valid are {', '.join(POLICIES)}")
+        return best_fixed_policy(setup, scan, progress)
+    return policy_factory(kind)(setup)
 
 
 def envelope_violations(result: ClosedLoopResult, limits: EnvelopeLimits, start: Command) -> int:
@@ -457,11 +555,9 @@ def drill(setup: Setup, policy, progress: Callable[[float], None] | None = None,
     last safe command held. Holding is unsafe when the state moves: a held WOB that the
     torque bound excluded a moment later stays applied."""
     plant = setup.plant(setup.start.wob_n, setup.start.rotary_speed_rad_s)
-    limits = EnvelopeLimits.from_scenario(setup.scenario, wob_ramp_n_s=setup.limits.wob_rate_n_s,
-                                          rotary_ramp_rad_s2=setup.limits.speed_rate_rad_s2,
-                                          options=setup.model.options)
+    limits = EnvelopeLimits.from_scenario(setup.scenario, options=setup.model.options)
     envelope = SafetyEnvelope(limits, setup.start, now=plant.t_s, clamp=clamp)
     result = run_closed_loop(plant, setup.rig_sensors(plant), envelope, policy, setup.target_depth_m,
-                             setup.loop_limits(), setup.settings, progress=progress)
+                             setup.scenario.rig, setup.settings, progress=progress)
     result.metrics["envelope_violations"] = envelope_violations(result, limits, setup.start)
     return result

@@ -22,7 +22,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..config import Scenario
-from ..estimate.ekf import SensorNoise
+from ..estimate.ekf import Estimate, SensorNoise
 from ..io.channels import Frame
 from ..physics._checks import require_nonnegative, require_positive
 from ..physics.buckling import STANDARD_GRAVITY_M_S2
@@ -61,7 +61,9 @@ class SensorSpec:
 
 @dataclass(frozen=True)
 class Reading:
-    """One sample of the rig sensors taken at t_s [s] (SI); fresh: taken at this read."""
+    """One sample of the rig sensors taken at t_s [s] (SI); fresh: taken at this read;
+    estimate: the loop's rock estimate at that time (the live twin's; None offline, where the
+    policies estimate for themselves)."""
 
     t_s: float
     wob_n: float
@@ -71,6 +73,7 @@ class Reading:
     rop_m_s: float
     block_depth_m: float
     fresh: bool = True
+    estimate: Estimate | None = None
 
     def frame(self) -> Frame:
         """The canonical channels of this sample (for the safety envelope)."""

@@ -46,7 +46,6 @@ from ..sim.rgd_model import RGDOptions
 from ..sim.stability import critical_speed, rightmost_mode
 
 OBJECTIVES = ("mse", "msi", "rop")
-RAD_S_PER_RPM = 2 * math.pi / 60
 
 
 @dataclass(frozen=True)
@@ -70,10 +69,11 @@ class SetpointLimits:
                              f"omega_max_rad_s = {self.omega_max_rad_s!r} rad/s")
 
     @classmethod
-    def from_rig(cls, rig: RigLimits, wob_min_n: float = 10e3,
-                 omega_min_rad_s: float = 40 * RAD_S_PER_RPM) -> "SetpointLimits":
-        """The scenario's rig limits, with the lowest WOB [N] and speed [rad/s] to consider."""
-        return cls(wob_min_n, rig.max_wob, omega_min_rad_s, rig.max_rotary_speed, rig.max_torque)
+    def from_rig(cls, rig: RigLimits, *, torque_margin: float = 0.0) -> "SetpointLimits":
+        """The optimiser's view of the rig's limits (config RigLimits): its WOB and speed ranges
+        [N, rad/s] (min_* to max_*), its torque less torque_margin [-]."""
+        return cls(rig.min_wob, rig.max_wob, rig.min_rotary_speed, rig.max_rotary_speed,
+                   rig.torque_limit(torque_margin))
 
 
 @dataclass(frozen=True)

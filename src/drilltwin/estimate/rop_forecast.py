@@ -1,22 +1,30 @@
-"""ROP forecaster for the hole ahead of the bit: physics-informed gradient boosting, re-fitted as
-the well is drilled, with split-conformal prediction intervals.
+"""ROP forecaster for the hole ahead of the bit: two gradient-boosting members, re-fitted as the
+well is drilled and weighed by how well each forecast the last stretches of its training hole,
+with split-conformal prediction intervals.
 
-- Target: the depth of cut per radian d = ROP/ω [m/rad]. Per revolution the bit removes a
-  depth set by the rock and the loads (Detournay & Defourny 1992), so ROP = d·ω; a tree
-  ensemble fitted to ROP itself cannot carry a change of rotary speed into the forecast.
+- Members (MEMBERS): (1) the depth of cut per radian d = ROP/ω [m/rad] with absolute loss and
+  depth forgetting: per revolution the bit removes a depth set by the rock and the loads
+  (Detournay & Defourny 1992), so ROP = d·ω carries a change of rotary speed into the forecast,
+  which a tree ensemble fitted to ROP cannot; (2) ROP itself with squared loss, every row
+  alike: the USROP paper's best model (Tunkiel et al. 2021) on the same inputs, which assumes the
+  whole hole's relation of ROP to the channels holds ahead rather than the newest hole's.
+- Weights: each fit forecasts the calibration stretches (below) with each member and weighs it
+  by the inverse of its MAE there (a combination of forecasts weighted by their errors, Bates &
+  Granger 1969): chosen inside the fit from the training hole only.
 - Inputs (canonical channels, SI): WOB, surface torque, rotary speed, flow in, standpipe
   pressure, hook load, gamma ray and hole depth, and their trailing means over TRAILING_M
   metres of hole (the logged ROP is itself an average over the hole just drilled, and a
   formation shows over metres, not at one row).
-- Forgetting: each training row weighs exp(−(z_last − z)/forgetting_m), z its hole depth: the
+- Forgetting (member 1): each training row weighs exp(−(z_last − z)/forgetting_m), z its hole depth: the
   newest hole counts most, as in an online re-fit while drilling (recursive least squares with
   forgetting, Ljung 1999 §11.2, in depth instead of time).
-- Loss: absolute error (Friedman 2001), so the forecast is the conditional median: robust to
-  the spikes of averaged ROP and matched to the MAE that the USROP benchmark scores.
-- Intervals: split conformal (Vovk et al. 2005; Lei et al. 2018) in forecast mode: a model
+- Loss (member 1): absolute error (Friedman 2001), so the forecast is the conditional median:
+  robust to the spikes of averaged ROP and matched to the MAE that the USROP benchmark scores.
+- Intervals: split conformal (Vovk et al. 2005; Lei et al. 2018) in forecast mode: members
   fitted on the hole above each stretch of `calibration_m` in the last `forgetting_m` of hole
-  (the hole the model weighs most) forecasts that stretch; the quantiles of measured over
-  forecast depth of cut there scale the forecast into the interval.
+  (the hole member 1 weighs most) forecast that stretch; the quantiles of measured over
+  weighted forecast ROP there scale the forecast into the interval (the same stretches set the
+  weights, so the coverage can fall a little short of the nominal level).
 
 Rows without rotation (sliding) or ROP cannot be fitted; predict gives them 0 and flags them.
 """
@@ -24,6 +32,7 @@ Rows without rotation (sliding) or ROP cannot be fitted; predict gives them 0 an
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -39,6 +48,20 @@ INPUTS = ("hole_depth", "wob", "surface_torque", "rotary_speed", "flow_in", "sta
 TRAILED = ("wob", "surface_torque", "rotary_speed", "flow_in", "standpipe_pressure", "gamma_ray")
 TRAILING_M = (10.0, 30.0)
 RANGE_CHANNELS = ("bit_diameter", "wob", "rotary_speed", "surface_torque")
+
+
+@dataclass(frozen=True)
+class Member:
+    """One booster of the ensemble: `target` "cut" fits the depth of cut ROP/ω [m/rad], "rate"
+    the ROP [m/s]; `loss` a GradientBoostingRegressor loss; `forgets`: rows weighed by depth
+    forgetting (ROPForecaster.forgetting_m), else all alike."""
+
+    target: str
+    loss: str
+    forgets: bool
+
+
+MEMBERS = (Member("cut", "absolute_error", True), Member("rate", "squared_error", False))
 
 
 def trailing_mean(depth_m: np.ndarray, values: np.ndarray, window_m: float) -> np.ndarray:
@@ -77,7 +100,8 @@ def _features(x: pd.DataFrame) -> np.ndarray:
 class ROPForecaster(RegressorMixin, BaseEstimator):
     """Forecast ROP [m/s] from drilling parameters (see the module docstring).
 
-    forgetting_m: depth over which a training row's weight falls by e [m]; calibration_m: the
+    forgetting_m: depth over which a training row's weight falls by e in the depth-of-cut member
+    [m]; calibration_m: the
     deepest stretch of training hole forecast to calibrate the intervals [m]; horizon_m: how
     far below the deepest fitted row a forecast is trusted [m] (deeper rows are flagged);
     random_state: seed of the boosting's tie-breaking."""
@@ -95,15 +119,25 @@ class ROPForecaster(RegressorMixin, BaseEstimator):
             if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
                 raise ValueError(f"ROPForecaster: {name} = {value!r}: valid range > 0 m")
 
-    def _booster(self, x: np.ndarray, d: np.ndarray, depth: np.ndarray, runs: np.ndarray
-                 ) -> GradientBoostingRegressor:
-        """Absolute-loss boosting on the depth of cut, each row weighed by the hole drilled
-        since it in its own well (runs: well_runs)."""
-        wells = np.unique(runs)
-        deepest = np.array([depth[runs == r].max() for r in wells])[np.searchsorted(wells, runs)]
-        weight = np.exp(-(deepest - depth) / self.forgetting_m)
-        return GradientBoostingRegressor(loss="absolute_error", random_state=self.random_state).fit(
-            x, d, sample_weight=weight)
+    def _booster(self, member: Member, x: np.ndarray, rop: np.ndarray, omega: np.ndarray, depth: np.ndarray,
+                 runs: np.ndarray) -> GradientBoostingRegressor:
+        """`member` fitted on rows x of ROP rop [m/s] and rotary speed omega > 0 [rad/s]; with
+        forgetting each row weighs by the hole drilled since it in its own well (runs: well_runs)."""
+        weight = None
+        if member.forgets:
+            wells = np.unique(runs)
+            deepest = np.array([depth[runs == r].max() for r in wells])[np.searchsorted(wells, runs)]
+            weight = np.exp(-(deepest - depth) / self.forgetting_m)
+        target = rop / omega if member.target == "cut" else rop
+        return GradientBoostingRegressor(loss=member.loss, random_state=self.random_state).fit(
+            x, target, sample_weight=weight)
+
+    @staticmethod
+    def _member_rop(member: Member, model: GradientBoostingRegressor, x: np.ndarray, omega: np.ndarray
+                    ) -> np.ndarray:
+        """ROP [m/s] forecast by a fitted member on rows x (0 where omega ≤ 0 [rad/s])."""
+        scale = np.maximum(omega, 0.0) if member.target == "cut" else (omega > 0).astype(float)
+        return np.maximum(model.predict(x), 0.0) * scale
 
     def fit(self, X: pd.DataFrame, y: ArrayLike) -> ROPForecaster:
         """Fit on rows of X (canonical channels, SI, each well's rows by increasing hole depth,
@@ -121,42 +155,50 @@ class ROPForecaster(RegressorMixin, BaseEstimator):
         keep = (rop > 0) & (omega > 0)
         if keep.sum() < 20:
             raise ValueError(f"ROPForecaster.fit: {int(keep.sum())} rows with ROP > 0 and rotation; at least 20 needed")
-        d = rop[keep] / omega[keep]
-        z, f, r = depth[keep], features[keep], runs[keep]
-        self.model_ = self._booster(f, d, z, r)
-        self.ratio_bounds_ = self._calibrate(f, d, z, r)
+        v, w, z, f, r = rop[keep], omega[keep], depth[keep], features[keep], runs[keep]
+        self.models_ = [self._booster(m, f, v, w, z, r) for m in MEMBERS]
+        self.weights_, self.ratio_bounds_ = self._calibrate(f, v, w, z, r)
         self.fitted_range_ = FittedRange.of(x.loc[keep], rop[keep], tuple(c for c in RANGE_CHANNELS if c in x))
         self.deepest_m_ = float(z[r == r[-1]].max())
         tail = x.loc[(runs == runs[-1]) & (depth > self.deepest_m_ - max(TRAILING_M))]
         self.tail_ = tail[list(INPUTS)].reset_index(drop=True)
         return self
 
-    def _calibrate(self, f: np.ndarray, d: np.ndarray, z: np.ndarray, runs: np.ndarray) -> np.ndarray:
-        """Measured/forecast depth of cut, sorted, over the stretches of calibration_m that fill
-        the last forgetting_m of the last well's fitted hole (fewer, and shorter, where the hole
-        is short: at most half of it), each forecast by a model fitted on the hole above it and
-        the wells before."""
+    def _calibrate(self, f: np.ndarray, rop: np.ndarray, omega: np.ndarray, z: np.ndarray, runs: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray]:
+        """(weights of MEMBERS [-], sorted measured/forecast ROP [-]) over the stretches of
+        calibration_m that fill the last forgetting_m of the last well's fitted hole (fewer, and
+        shorter, where the hole is short: at most half of it), each forecast by members fitted on
+        the hole above it and the wells before. A member's weight is the inverse of its MAE there
+        (normalised to sum 1); the ratios are those of the weighted forecast."""
         last = runs == runs[-1]
         z_last = z[last]
         length = min(self.calibration_m, 0.5 * (z_last.max() - z_last.min()))
-        ratios = []
+        forecasts, measured = [], []
         for k in range(math.ceil(self.forgetting_m / self.calibration_m)):
             top, base = z_last.max() - (k + 1) * length, z_last.max() - k * length
             above, stretch = ~last | (z <= top), last & (z > top) & (z <= base)
             if above.sum() < 10 or stretch.sum() < 10:
                 break
-            forecast = self._booster(f[above], d[above], z[above], runs[above]).predict(f[stretch])
-            ok = forecast > 0
-            ratios.append(d[stretch][ok] / forecast[ok])
-        if not ratios:
+            fitted = [(m, self._booster(m, f[above], rop[above], omega[above], z[above], runs[above])) for m in MEMBERS]
+            forecasts.append(np.array([self._member_rop(m, b, f[stretch], omega[stretch]) for m, b in fitted]))
+            measured.append(rop[stretch])
+        if not forecasts:
             raise ValueError(f"ROPForecaster.fit: too little hole ({z_last.max() - z_last.min():.1f} m with ROP and "
                              "rotation) to calibrate the intervals")
-        return np.sort(np.concatenate(ratios))
+        forecast, measured = np.concatenate(forecasts, axis=1), np.concatenate(measured)
+        mae = np.mean(np.abs(forecast - measured), axis=1)
+        best = mae.min()
+        weights = np.where(mae == best, 1.0, best / np.where(mae > 0, mae, 1.0))    # ∝ 1/MAE; all on a perfect one
+        weights /= weights.sum()
+        combined = weights @ forecast
+        ok = combined > 0
+        return weights, np.sort(measured[ok] / combined[ok])
 
     def _prepared(self, X: pd.DataFrame) -> tuple[pd.DataFrame, np.ndarray]:
         """X checked, and its features; the fitted hole's tail is put before X when X continues
         it, so that the trailing means at its first rows see the hole above."""
-        check_is_fitted(self, "model_")
+        check_is_fitted(self, "models_")
         x = require_frame(X, INPUTS, "ROPForecaster.predict")
         depth = x["hole_depth"].to_numpy(float)
         continues = depth.size and depth[0] >= self.deepest_m_
@@ -165,7 +207,7 @@ class ROPForecaster(RegressorMixin, BaseEstimator):
 
     def _forecast(self, x: pd.DataFrame, features: np.ndarray) -> np.ndarray:
         omega = x["rotary_speed"].to_numpy(float)
-        return np.maximum(self.model_.predict(features), 0.0) * np.maximum(omega, 0.0)
+        return sum(w * self._member_rop(m, b, features, omega) for m, b, w in zip(MEMBERS, self.models_, self.weights_))
 
     def predict(self, X: pd.DataFrame) -> np.ndarray:
         """ROP [m/s] of each row of X (0 where the string does not rotate: see extrapolation)."""

@@ -21,8 +21,9 @@ changing subsets (an absent value stays absent instead of a NULL column), no sch
 ever needed, and a per-channel range query is one index range scan. The cost (one row per
 value) is paid back by batching: a flush is a single executemany (SQLite) or COPY (PostgreSQL).
 
-Values are SI floats in the unit of their channel (io/channels.py for measured channels, the
-unit given in `define_channel` for derived ones); indices are UNIX seconds (UTC) for "time"
+Values are SI floats in the unit of their channel, as the track registry (io/channels.py
+TRACKS) gives it: a derived track is declared with `define_channel(name)` from the registry,
+and a name that is not in it is refused; indices are UNIX seconds (UTC) for "time"
 and metres of measured depth for "depth". NaN, ±inf and values outside a channel's range are
 refused, never stored. Writing the same (well, channel, index) again replaces the value.
 """
@@ -31,7 +32,6 @@ from __future__ import annotations
 
 import abc
 import math
-import re
 import sys
 from collections.abc import Iterable, Sequence
 from contextlib import AbstractContextManager
@@ -41,20 +41,21 @@ from urllib.parse import urlsplit, urlunsplit
 
 import numpy as np
 
-from .channels import CHANNELS, Frame
+from .advisory import SEVERITIES, Advisory, _finite, _text
+from .channels import CHANNELS, TRACKS, Frame
 
 IndexKind = Literal["time", "depth"]
 INDEX_KINDS: tuple[str, ...] = ("time", "depth")
-SEVERITIES: tuple[str, ...] = ("info", "warning", "alarm")     # increasing
 VALID_URLS = "sqlite:///relative/path.db, sqlite:////absolute/path.db, sqlite:///:memory:, " \
              "postgresql://user[:password]@host:port/dbname"
-_NAME = re.compile(r"[a-z][a-z0-9_]*")
 
 # The tables, in SQL that both SQLite and PostgreSQL read; {id} is the backend's auto-increment
 # primary key, {clustered} what makes samples a clustered (index-organised) table if it can.
 # samples.series_id has no foreign key on purpose: PostgreSQL checks one per inserted row, a large
 # part of the cost of a batch (benchmarks/bench_store.py, `pg_write_paths`); series rows are
-# only created by the store, before their samples, and never deleted.
+# only created by the store, before their samples, and never deleted. advisories.confidence holds
+# Advisory.certainty (the column keeps its first name, for databases made before); an advisory's
+# `why` is in advisory_reasons, one row per reason in order.
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS wells (
     id {id}, name TEXT NOT NULL UNIQUE, description TEXT NOT NULL);
@@ -72,6 +73,9 @@ CREATE TABLE IF NOT EXISTS advisories (
     id {id}, well_id BIGINT NOT NULL REFERENCES wells (id), time_s DOUBLE PRECISION NOT NULL,
     severity TEXT NOT NULL, code TEXT NOT NULL, message TEXT NOT NULL, confidence DOUBLE PRECISION NOT NULL);
 CREATE INDEX IF NOT EXISTS advisories_by_time ON advisories (well_id, time_s);
+CREATE TABLE IF NOT EXISTS advisory_reasons (
+    advisory_id BIGINT NOT NULL REFERENCES advisories (id), position INTEGER NOT NULL, reason TEXT NOT NULL,
+    PRIMARY KEY (advisory_id, position));
 CREATE TABLE IF NOT EXISTS setpoints (
     id {id}, well_id BIGINT NOT NULL REFERENCES wells (id), time_s DOUBLE PRECISION NOT NULL,
     name TEXT NOT NULL, value DOUBLE PRECISION NOT NULL, unit TEXT NOT NULL, reason TEXT NOT NULL,
@@ -102,43 +106,6 @@ class Track:
     unit: str
     index: np.ndarray
     values: np.ndarray
-
-
-def _text(field: str, value: object) -> str:
-    if not isinstance(value, str) or not value.strip():
-        raise ValueError(f"{field} = {value!r}: must be a non-empty string")
-    return value
-
-
-def _finite(field: str, value: object) -> float:
-    try:
-        v = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ValueError(f"{field} = {value!r}: must be a finite number") from None
-    if not math.isfinite(v) or isinstance(value, bool):
-        raise ValueError(f"{field} = {value!r}: must be a finite number")
-    return v
-
-
-@dataclass(frozen=True)
-class Advisory:
-    """An advisory: time [s UNIX UTC], severity in SEVERITIES, a short code, a message and a
-    confidence (certainty factor) in [0, 1]."""
-
-    time_s: float
-    severity: str
-    code: str
-    message: str
-    confidence: float
-
-    def __post_init__(self):
-        _finite("advisory.time_s", self.time_s)
-        if self.severity not in SEVERITIES:
-            raise ValueError(f"advisory.severity = {self.severity!r}: must be one of {', '.join(SEVERITIES)}")
-        _text("advisory.code", self.code)
-        _text("advisory.message", self.message)
-        if not 0.0 <= _finite("advisory.confidence", self.confidence) <= 1.0:
-            raise ValueError(f"advisory.confidence = {self.confidence!r}: must be in [0, 1]")
 
 
 @dataclass(frozen=True)
@@ -292,33 +259,29 @@ class Store(AbstractContextManager, abc.ABC):
         self._reload_channels()
         return dict(self._channels)
 
-    def define_channel(self, name: str, unit: str, producer: str, description: str = "",
-                       low: float = -math.inf, high: float = math.inf) -> ChannelInfo:
-        """Declare a derived channel (MSE, HMSE, MSI, rock strength, ...): its SI unit, the name
-        of the code that produces it, and its valid range [low, high] in that unit.
-        Declaring it again with the same unit, producer and range is a no-op."""
-        if not isinstance(name, str) or not _NAME.fullmatch(name):
-            raise ValueError(f"channel name = {name!r}: must be lower-case letters, digits and '_', "
-                             "starting with a letter")
+    def define_channel(self, name: str) -> ChannelInfo:
+        """Declare the derived track `name` (MSE, HMSE, MSI, rock strength, ...) with the SI
+        unit, producer, description and range that the track registry (io/channels.py TRACKS)
+        gives it. ValueError for a name that is not in the registry, or is a canonical
+        channel (known already); declaring it again is a no-op; a database that has it with
+        another unit, producer or range (an older registry) is refused."""
         if name in CHANNELS:
-            raise ValueError(f"channel name = {name!r}: is a canonical measured channel; give the "
-                             "derived channel its own name")
-        _text("unit", unit)
-        _text("producer", producer)
-        if not isinstance(description, str):
-            raise ValueError(f"description = {description!r}: must be a string")
-        low, high = float(low), float(high)
-        if math.isnan(low) or math.isnan(high) or not low < high:
-            raise ValueError(f"range [low, high] = [{low!r}, {high!r}]: needs low < high (±inf allowed)")
+            raise ValueError(f"channel name = {name!r}: is a canonical measured channel, in the store already; "
+                             "define_channel declares the derived tracks")
+        c = TRACKS.get(name) if isinstance(name, str) else None
+        if c is None:
+            derived = [n for n, t in TRACKS.items() if t.producer is not None]
+            raise ValueError(f"channel name = {name!r}: not in the track registry (drilltwin.io.channels.TRACKS); "
+                             f"declare a new track there. Derived tracks: {', '.join(derived)}")
         self._write("INSERT INTO channels (name, unit, description, producer, low, high) VALUES (?, ?, ?, ?, ?, ?) "
-                    "ON CONFLICT (name) DO NOTHING", (name, unit, description, producer,
-                                                      *self._range_columns(low, high)))
+                    "ON CONFLICT (name) DO NOTHING", (name, c.unit, c.description, c.producer,
+                                                      *self._range_columns(c.low, c.high)))
         self._reload_channels()
         have = self._channels[name]
-        if (have.unit, have.producer, have.low, have.high) != (unit, producer, low, high):
+        if (have.unit, have.producer, have.low, have.high) != (c.unit, c.producer, c.low, c.high):
             raise ValueError(f"channel {name!r} is already defined with unit {have.unit!r}, producer "
-                             f"{have.producer!r}, range [{have.low}, {have.high}]; asked for unit {unit!r}, "
-                             f"producer {producer!r}, range [{low}, {high}]")
+                             f"{have.producer!r}, range [{have.low}, {have.high}]; the track registry has unit "
+                             f"{c.unit!r}, producer {c.producer!r}, range [{c.low}, {c.high}]")
         return have
 
     # -- wells -------------------------------------------------------------------------------
@@ -453,11 +416,19 @@ class Store(AbstractContextManager, abc.ABC):
 
     # -- advisories and the set-point audit log ----------------------------------------------
     def add_advisory(self, well: str, advisory: Advisory) -> None:
-        """Store an advisory; committed when this returns."""
-        a = advisory
-        self._write("INSERT INTO advisories (well_id, time_s, severity, code, message, confidence) "
-                    "VALUES (?, ?, ?, ?, ?, ?)",
-                    (self._well_id(well), float(a.time_s), a.severity, a.code, a.message, float(a.confidence)))
+        """Store an advisory with its reasons (`why`); committed when this returns."""
+        if not isinstance(advisory, Advisory):
+            raise ValueError(f"advisory = {advisory!r}: must be a drilltwin.io.advisory.Advisory")
+        a, well_id = advisory, self._well_id(well)
+        with self._transaction():
+            cur = self._conn.cursor()
+            cur.execute(self._q("INSERT INTO advisories (well_id, time_s, severity, code, message, confidence) "
+                                "VALUES (?, ?, ?, ?, ?, ?) RETURNING id"),
+                        (well_id, float(a.time_s), a.severity, a.code, a.message, float(a.certainty)))
+            advisory_id = cur.fetchone()[0]
+            if a.why:
+                cur.executemany(self._q("INSERT INTO advisory_reasons (advisory_id, position, reason) "
+                                        "VALUES (?, ?, ?)"), [(advisory_id, i, why) for i, why in enumerate(a.why)])
 
     def advisories(self, well: str, start: float | None = None, end: float | None = None,
                    min_severity: str = "info") -> list[Advisory]:
@@ -465,11 +436,17 @@ class Store(AbstractContextManager, abc.ABC):
         if min_severity not in SEVERITIES:
             raise ValueError(f"min_severity = {min_severity!r}: must be one of {', '.join(SEVERITIES)}")
         levels = SEVERITIES[SEVERITIES.index(min_severity):]
-        rows = self._rows(
-            f"SELECT time_s, severity, code, message, confidence FROM advisories WHERE well_id = ? "
-            f"AND time_s >= ? AND time_s < ? AND severity IN ({', '.join('?' * len(levels))}) ORDER BY time_s, id",
-            (self._well_id(well), _bound("start", start, -math.inf), _bound("end", end, math.inf), *levels))
-        return [Advisory(*row) for row in rows]
+        where = (f"WHERE a.well_id = ? AND a.time_s >= ? AND a.time_s < ? "
+                 f"AND a.severity IN ({', '.join('?' * len(levels))})")
+        params = (self._well_id(well), _bound("start", start, -math.inf), _bound("end", end, math.inf), *levels)
+        rows = self._rows(f"SELECT a.id, a.time_s, a.severity, a.code, a.message, a.confidence FROM advisories a "
+                          f"{where} ORDER BY a.time_s, a.id", params)
+        why: dict[int, list[str]] = {}
+        for advisory_id, reason in self._rows(
+                f"SELECT r.advisory_id, r.reason FROM advisory_reasons r JOIN advisories a ON a.id = r.advisory_id "
+                f"{where} ORDER BY r.advisory_id, r.position", params):
+            why.setdefault(advisory_id, []).append(reason)
+        return [Advisory(*row, tuple(why.get(advisory_id, ()))) for advisory_id, *row in rows]
 
     def log_setpoint(self, well: str, record: SetPointRecord) -> None:
         """Append a set-point request and the envelope's decision to the audit log; committed

@@ -6,8 +6,8 @@ The four roles are separate objects passed in (do-mpc's model/simulator/estimato
 - sensors: `read()` returns the noisy sample a controller sees (with .t_s, .fresh, .frame());
 - envelope: `check(proposal, now, frame)` returns a decision with .accepted, .command (the
   command to apply: the proposal, or the last safe one), .status and .reasons;
-- policy: `start(now, reading, command)`, `propose(now, reading)` -> a command with
-  .wob_n [N] and .rotary_speed_rad_s [rad/s], `applied(command, accepted)`, `report()`.
+- policy: the one contract of drilltwin.control.policy (start, propose -> Proposal with a
+  .command of .wob_n [N] and .rotary_speed_rad_s [rad/s], applied, report), as in the live twin.
 
 Every control interval: read the sensors, ask the policy, pass the proposal through the
 envelope, apply what the envelope allows (the plant holds it to the next interval) and log
@@ -23,10 +23,11 @@ Scores (`ClosedLoopResult.metrics`), from the plant's recorded state at every st
   fraction, off-bottom (bit-bounce) time and fraction, and the stick-slip severity per
   window, (max − min)(ω − Ω0)/(2·mean Ω0) (the usual (max − min)/(2·mean) of the bit speed,
   with the set point's own ramps removed), as window mean and maximum;
-- from the command log (`count_violations`): commands outside the rig's input box, changes
-  faster than the ramp limits (both for proposals and for applied commands), proposals the
-  envelope refused, watchdog trips; from the plant: time with the true surface torque
-  above the rig's limit and the largest depth of cut per blade.
+- from the command log (`count_violations`, against the scenario's rig limits): commands
+  outside the rig's input box, changes faster than the rig's ramps (both for proposals and
+  for applied commands), proposals the envelope refused, watchdog trips; from the plant:
+  time with the true surface torque above the rig's limit and the largest depth of cut per
+  blade.
 """
 
 from __future__ import annotations
@@ -34,13 +35,16 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field, replace
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
 
 from ..physics.bit_rock import BitRock
 from ..physics.drillstring import LumpedString
 from .rgd import RGDSimulator
+
+if TYPE_CHECKING:  # the scenario's rig limits, read by attribute only
+    from ..config.models import RigLimits
 
 LOG_COLUMNS = ("t_s", "wob_proposed_n", "speed_proposed_rad_s", "wob_applied_n", "speed_applied_rad_s",
                "accepted", "bit_depth_m", "bit_speed_rad_s", "surface_torque_nm", "read_t_s", "wob_read_n",
@@ -68,23 +72,6 @@ def plant_physics(bit: BitRock, string: LumpedString, mismatch: Mismatch) -> tup
     k = 1.0 + mismatch.damping
     return (replace(bit, mu=bit.mu * (1.0 + mismatch.friction)),
             replace(string, c_axial_ns_m=string.c_axial_ns_m * k, c_torsion_nms=string.c_torsion_nms * k))
-
-
-@dataclass(frozen=True)
-class LoopLimits:
-    """What the command log is checked against: the rig's hard input box (0, max] for WOB [N]
-    and rotary speed [rad/s], the ramp limits [N/s, rad/s²] and the rig's torque [N·m]."""
-
-    max_wob_n: float
-    max_speed_rad_s: float
-    wob_rate_n_s: float
-    speed_rate_rad_s2: float
-    max_torque_nm: float
-
-    def __post_init__(self) -> None:
-        for name, value in vars(self).items():
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"LoopLimits.{name} = {value!r}: must be a finite number > 0")
 
 
 @dataclass(frozen=True)
@@ -130,10 +117,11 @@ class ClosedLoopResult:
     policy: dict[str, Any] = field(default_factory=dict)
 
 
-def count_violations(log: dict[str, np.ndarray], start: tuple[float, float], limits: LoopLimits) -> dict[str, int]:
-    """Rows whose command is outside (0, max], and rows whose command changes faster than the
-    ramp limits from the command applied at the row before (`start` before the first): for
-    the proposals (the change the policy asked of the rig as it ran) and the applied commands."""
+def count_violations(log: dict[str, np.ndarray], start: tuple[float, float], rig: RigLimits) -> dict[str, int]:
+    """Rows whose command is outside the rig's (0, max_wob] × (0, max_rotary_speed], and rows
+    whose command changes faster than the rig's ramps from the command applied at the row
+    before (`start` before the first): for the proposals (the change the policy asked of the
+    rig as it ran) and the applied commands."""
     t = np.concatenate([[0.0], log["t_s"]])
     dt = np.diff(t)
     tol = 1e-9
@@ -142,11 +130,10 @@ def count_violations(log: dict[str, np.ndarray], start: tuple[float, float], lim
     out = {}
     for kind in ("proposed", "applied"):
         wob, speed = log[f"wob_{kind}_n"], log[f"speed_{kind}_rad_s"]
-        box = ((wob <= 0) | (wob > limits.max_wob_n * (1 + tol))
-               | (speed <= 0) | (speed > limits.max_speed_rad_s * (1 + tol)))
-        fast = ((np.abs(wob - before[0]) > limits.wob_rate_n_s * dt * (1 + tol) + tol * limits.max_wob_n)
-                | (np.abs(speed - before[1]) > limits.speed_rate_rad_s2 * dt * (1 + tol)
-                   + tol * limits.max_speed_rad_s))
+        box = ((wob <= 0) | (wob > rig.max_wob * (1 + tol))
+               | (speed <= 0) | (speed > rig.max_rotary_speed * (1 + tol)))
+        fast = ((np.abs(wob - before[0]) > rig.wob_ramp * dt * (1 + tol) + tol * rig.max_wob)
+                | (np.abs(speed - before[1]) > rig.rotary_ramp * dt * (1 + tol) + tol * rig.max_rotary_speed))
         out[f"input_violations_{kind}"] = int(box.sum())
         out[f"rate_violations_{kind}"] = int(fast.sum())
     return out
@@ -209,10 +196,12 @@ class _Score:
 
 
 def run_closed_loop(plant: RGDSimulator, sensors, envelope, policy, target_depth_m: float,
-                    limits: LoopLimits, settings: LoopSettings = LoopSettings(), name: str | None = None,
+                    rig: RigLimits, settings: LoopSettings = LoopSettings(), name: str | None = None,
                     progress: Callable[[float], None] | None = None) -> ClosedLoopResult:
     """Drill from the plant's current depth to target_depth_m [m] with `policy` (see the
-    module docstring); progress is called with the fraction of the interval drilled."""
+    module docstring), the command log checked against the scenario's rig limits `rig` (config
+    RigLimits: max WOB, rotary speed and torque, ramps); progress is called with the fraction
+    of the interval drilled."""
     start_m = plant.measurement().depth_m
     if not (math.isfinite(target_depth_m) and target_depth_m > start_m):
         raise ValueError(f"target_depth_m = {target_depth_m!r}: must be below the bit at {start_m:.6g} m")
@@ -233,7 +222,7 @@ def run_closed_loop(plant: RGDSimulator, sensors, envelope, policy, target_depth
             state["first"] = False
             policy.start(now, reading, start_cmd)
             return start
-        proposal = policy.propose(now, reading)
+        proposal = policy.propose(now, reading).command
         decision = envelope.check(proposal, now, reading.frame())
         cmd = decision.command
         policy.applied(cmd, decision.accepted)
@@ -263,11 +252,11 @@ def run_closed_loop(plant: RGDSimulator, sensors, envelope, policy, target_depth
         log = {c: v[keep] for c, v in log.items()}
         statuses = statuses[:int(keep.sum())]
     metrics = score.metrics(start_m, t_end, reached)
-    metrics |= count_violations(log, start, limits)
+    metrics |= count_violations(log, start, rig)
     metrics["envelope_refusals"] = statuses.count("refused")
     metrics["envelope_modified"] = statuses.count("modified")
     metrics["envelope_halts"] = statuses.count("tripped") + statuses.count("disengaged")
-    over = log["surface_torque_nm"] > limits.max_torque_nm
+    over = log["surface_torque_nm"] > rig.max_torque
     metrics["torque_over_limit_s"] = float(over.sum() * settings.control_interval_s)
     metrics["max_surface_torque_nm"] = float(log["surface_torque_nm"].max()) if over.size else math.nan
     metrics["control_steps"] = int(log["t_s"].size)

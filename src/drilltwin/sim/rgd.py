@@ -7,6 +7,13 @@ compiled fixed-step RK4 scheme with an angle-indexed history (see `rgd_kernel`).
 
 Surface inputs may be constants, functions of time [s] or a controller called at a fixed
 interval with the latest measurements. The formation may change with bit depth.
+
+Optionally the string above the bit is a torsional chain (`chain=`, a
+`physics.torsional_chain.TorsionalString`) and its top a top drive under its controller
+(`top_drive=`, a `top_drive.TopDrive`); the speed input is then the drive's set point. The
+axial part, the bit-rock law and the delay are unchanged, and so is the public state `y`
+(U, V, Φ, ω, Z, θ_top): y[5] is the top's angle, `string.k_torsion_nm_rad` the whole string's
+stiffness.
 """
 
 from __future__ import annotations
@@ -19,8 +26,11 @@ import numpy as np
 
 from ..physics.bit_rock import BitRock
 from ..physics.drillstring import LumpedString
+from ..physics.torsional_chain import TorsionalString
+from . import rgd_chain as C
 from . import rgd_kernel as K
 from .rgd_model import RGDOptions
+from .top_drive import TopDrive
 
 Schedule = float | Callable[[np.ndarray], np.ndarray]
 Controller = Callable[["Measurement"], tuple[float, float]]
@@ -70,7 +80,8 @@ class Measurement:
 
 @dataclass(frozen=True)
 class RGDResult:
-    """Time series [SI] and summary indicators of one run (over t >= settle_s)."""
+    """Time series [SI] and summary indicators of one run (over t >= settle_s); top_speed_rad_s,
+    motor_torque_nm (NaN without a top drive) and top_torque_nm: the top of the string."""
 
     t_s: np.ndarray
     depth_m: np.ndarray
@@ -92,6 +103,9 @@ class RGDResult:
     off_bottom_fraction: float
     regime_switches: int
     steps: int
+    top_speed_rad_s: np.ndarray | None = None
+    motor_torque_nm: np.ndarray | None = None
+    top_torque_nm: np.ndarray | None = None
 
     @property
     def mse_pa(self) -> np.ndarray:
@@ -131,7 +145,10 @@ class RGDResult:
         })
 
 
-def _pack(bit: BitRock, string: LumpedString, options: RGDOptions, start_depth_m: float) -> np.ndarray:
+def _pack(bit: BitRock, string: LumpedString, options: RGDOptions, start_depth_m: float,
+          chain: TorsionalString | None = None, top_drive: TopDrive | None = None) -> np.ndarray:
+    """The kernel's parameters; with a chain, its block follows and the bit's inertia, damper and
+    spring are the chain's bottom node and element."""
     p = np.empty(K.N_PARAMS)
     p[K.P_INV_M] = 1.0 / string.mass_kg
     p[K.P_INV_I] = 1.0 / string.inertia_kg_m2
@@ -139,6 +156,10 @@ def _pack(bit: BitRock, string: LumpedString, options: RGDOptions, start_depth_m
     p[K.P_KT] = string.k_torsion_nm_rad
     p[K.P_CA] = string.c_axial_ns_m + options.extra_c_axial_ns_m
     p[K.P_CT] = string.c_torsion_nms + options.extra_c_torsion_nms
+    if chain is not None:
+        p[K.P_INV_I] = 1.0 / chain.inertia_kg_m2[0]
+        p[K.P_KT] = chain.stiffness_nm_rad[0]
+        p[K.P_CT] = chain.damping_nms[0] + options.extra_c_torsion_nms
     p[K.P_A] = bit.radius_m
     p[K.P_N] = bit.blades
     p[K.P_L] = bit.wear_flat_m
@@ -148,7 +169,13 @@ def _pack(bit: BitRock, string: LumpedString, options: RGDOptions, start_depth_m
     p[K.P_CAP] = options.cap_m
     p[K.P_WIDTH] = options.doc_cap_width_m
     p[K.P_DEPTH0] = start_depth_m
-    return p
+    return p if chain is None else np.concatenate([p, C.pack(chain, top_drive)])
+
+
+def _lumped_chain(string: LumpedString) -> TorsionalString:
+    """The one-lump string as a chain of one node (for a top drive over the RGD string)."""
+    return TorsionalString(np.array([string.inertia_kg_m2]), np.array([string.k_torsion_nm_rad]),
+                           np.array([string.c_torsion_nms]), 0.0)
 
 
 def _check_positive(name: str, value: float) -> float:
@@ -165,13 +192,24 @@ class RGDSimulator:
     before t = 0 (Eq. 3-22 to 3-24, with the depth-of-cut cap), optionally perturbing the bit
     speed by the fraction `perturbation`. The block is fed at the steady ROP of the current
     set point and rock, so that at steady state the bit carries the surface WOB.
+
+    chain: the torsional string above the bit (default: the lumped string's single spring);
+    its series stiffness must be the string's K_t within 1e-6 (the surface-torque reading
+    K_t·(θ_top − Φ) stays the whole string's twist). top_drive: the drive at its top (default:
+    the imposed speed of the thesis); without a chain it drives the lumped string.
     """
 
     def __init__(self, bit: BitRock, string: LumpedString, wob_n: float, omega_rad_s: float, *,
                  dt_s: float = 1e-3, options: RGDOptions = RGDOptions(), layers: Layers | None = None,
                  start_depth_m: float = 0.0, perturbation: float = 0.0, settle_s: float = 0.0,
-                 record_every: int = 1):
+                 record_every: int = 1, chain: TorsionalString | None = None, top_drive: TopDrive | None = None):
         self.bit, self.string, self.options = bit, string, options
+        if top_drive is not None and chain is None:
+            chain = _lumped_chain(string)
+        if chain is not None and not math.isclose(chain.series_stiffness_nm_rad, string.k_torsion_nm_rad, rel_tol=1e-6):
+            raise ValueError(f"chain: its series stiffness {chain.series_stiffness_nm_rad:.9g} N·m/rad must equal the "
+                             f"string's k_torsion_nm_rad = {string.k_torsion_nm_rad:.9g} N·m/rad (rel. 1e-6)")
+        self.chain, self.top_drive = chain, top_drive
         self.dt_s = _check_positive("dt_s", dt_s)
         if not 1 <= int(record_every):
             raise ValueError(f"record_every = {record_every!r}: must be an integer >= 1")
@@ -180,15 +218,16 @@ class RGDSimulator:
         self.record_every = int(record_every)
         self.settle_s = float(settle_s)
         self.layers = layers or Layers.uniform(bit)
-        self.params = _pack(bit, string, options, start_depth_m)
+        self.params = _pack(bit, string, options, start_depth_m, chain, top_drive)
         self.start_depth_m = float(start_depth_m)
         self.t_s = 0.0
         self._wob = _check_positive("wob_n", wob_n)
         self._omega = _check_positive("omega_rad_s", omega_rad_s)
         self._init_state(perturbation)
 
-    def _steady(self) -> tuple[float, float, float]:
-        """(V0 [m/s], twist [rad], delay [s]) of steady drilling at the initial set point."""
+    def _steady(self) -> tuple[float, float, float, np.ndarray]:
+        """(V0 [m/s], twist [rad], delay [s], state entries from y[5] on) of steady drilling at
+        the initial set point."""
         eps, sig = self.layers.at(self.start_depth_m)
         v0 = K.steady_rop(self.params, eps, sig, self._wob, self._omega)
         if v0 <= 0:
@@ -197,11 +236,15 @@ class RGDSimulator:
         p = self.params
         d = 2 * math.pi * v0 / self._omega
         tob = 0.5 * p[K.P_A] ** 2 * eps * d + 0.5 * p[K.P_MU] * p[K.P_GAMMA] * p[K.P_A] ** 2 * sig * p[K.P_L]
-        twist = -(tob + p[K.P_CT] * self._omega) / p[K.P_KT]
-        return v0, twist, 2 * math.pi / (self.bit.blades * self._omega)
+        if self.chain is None:
+            twist, tail = -(tob + p[K.P_CT] * self._omega) / p[K.P_KT], np.array([0.0])
+        else:
+            tail = C.steady_state(p[K.N_PARAMS:], p[K.P_CT], tob, self._omega)
+            twist, tail = float(tail[-1]), tail[:-1]
+        return v0, twist, 2 * math.pi / (self.bit.blades * self._omega), tail
 
     def _init_state(self, perturbation: float) -> None:
-        v0, twist, delay = self._steady()
+        v0, twist, delay, tail = self._steady()
         h = self.dt_s
         n_pre = int(math.ceil(1.5 * delay / h)) + 4
         capacity = max(4 * n_pre, 4096)
@@ -221,8 +264,28 @@ class RGDSimulator:
         self.status[K.S_HLEN] = m
         self.status[K.S_PTR] = 0
         self.status[K.S_ON] = 1
-        self.y = np.array([0.0, v0, twist, self._omega * (1.0 + perturbation), 0.0, 0.0])
+        self.state = np.concatenate([[0.0, v0, twist, self._omega * (1.0 + perturbation), 0.0], tail])
         self.acc = np.zeros(8)
+
+    @property
+    def y(self) -> np.ndarray:
+        """(U, V, Φ, ω, Z, θ_top) [m, m/s, rad, rad/s, m, rad]: a view of the first entries of
+        the kernel state (all of it without a chain)."""
+        return self.state[:6]
+
+    @property
+    def top_speed_rad_s(self) -> float:
+        """The top's rotary speed now [rad/s]: the drive's rotor, or the imposed set point."""
+        return float(self.state[C.Y_TOP_W]) if self.top_drive is not None else self._omega
+
+    @property
+    def surface_torque_nm(self) -> float:
+        """Torque in the top string element now [N·m] (the lumped string: K_t·(θ_top − Φ))."""
+        if self.chain is None:
+            return float(self.string.k_torsion_nm_rad * (self.state[5] - self.state[2]))
+        n = self.chain.nodes
+        below = self.state[2] if n == 1 else self.state[C.Y_NODES + 2 * (n - 2)]
+        return float(self.chain.stiffness_nm_rad[-1] * (self.state[5] - below))
 
     def measurement(self) -> Measurement:
         """The plant's current outputs (bit forces from the latest recorded row)."""
@@ -239,8 +302,8 @@ class RGDSimulator:
         wob_in = _sample("wob_n", wob, times)
         omega_in = _sample("omega_rad_s", omega, times)
         block_in = wob_in if block is None else _sample("block_speed_m_s", block, times, allow_zero=True)
-        t_end, n_rec = K.integrate(
-            self.y, self.t_s, n_steps, h, wob_in, omega_in, block_in, (times[0], 0.5 * h), block is None, self.params,
+        t_end, n_rec, self.h_t, self.h_u, self.h_v, self.h_phi, self.h_w = K.integrate(
+            self.state, self.t_s, n_steps, h, wob_in, omega_in, block_in, (times[0], 0.5 * h), block is None, self.params,
             self.layers.tops_m, self.layers.epsilon_pa, self.layers.sigma_pa,
             self.h_t, self.h_u, self.h_v, self.h_phi, self.h_w, self.status, self.acc,
             self.settle_s, rec, self.record_every, row)
@@ -248,8 +311,8 @@ class RGDSimulator:
         self._wob, self._omega = float(wob_in[-1]), float(omega_in[-1])
         if n_rec:
             self._last_row = rec[row + n_rec - 1].copy()
-        if not np.all(np.isfinite(self.y)):
-            raise FloatingPointError(f"the simulation diverged near t = {self.t_s:.6g} s (state {self.y})")
+        if not np.all(np.isfinite(self.state)):
+            raise FloatingPointError(f"the simulation diverged near t = {self.t_s:.6g} s (state {self.state})")
         return n_rec
 
     def run(self, duration_s: float, wob_n: Schedule | None = None, omega_rad_s: Schedule | None = None,
@@ -309,7 +372,8 @@ class RGDSimulator:
             bit_area_m2=math.pi * self.bit.radius_m ** 2, settle_s=self.settle_s,
             mean_rop_m_s=float(mean_rop), mean_bit_speed_rad_s=float(mean_w),
             stick_slip_severity=float(severity), stuck_fraction=float(stuck), off_bottom_fraction=float(off),
-            regime_switches=int(self.status[K.S_EVENTS]) - events_before, steps=steps)
+            regime_switches=int(self.status[K.S_EVENTS]) - events_before, steps=steps,
+            top_speed_rad_s=c[K.R_TOP_W], motor_torque_nm=c[K.R_MOTOR], top_torque_nm=c[K.R_TOP_TORQUE])
 
 
 def _sample(name: str, schedule: Schedule, times: np.ndarray, allow_zero: bool = False) -> np.ndarray:

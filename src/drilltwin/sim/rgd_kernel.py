@@ -14,7 +14,9 @@ switching function and the step is split there, so the scheme keeps its order th
 stick-slip cycles.
 
 Everything here is SI. Parameters are packed in a float array (see P_* indices) so that one
-compiled function serves every run.
+compiled function serves every run. A longer array carries a torsional chain and a top drive
+after the first N_PARAMS entries, and the state grows with it (`rgd_chain`); y[5] is then the
+top's angle and the string above the bit is the chain's.
 """
 
 from __future__ import annotations
@@ -33,9 +35,87 @@ N_PARAMS = 15
 S_HLEN, S_PTR, S_STUCK, S_ON, S_LAYER, S_EVENTS = range(6)
 # indices of the accumulator array (summary indicators over the analysis window)
 A_T, A_STUCK_T, A_OFF_T, A_WMAX, A_WMIN, A_PHI0, A_U0, A_STARTED = range(8)
-# recorded channels
-R_T, R_U, R_V, R_PHI, R_W, R_D, R_WOB, R_TOB, R_DELAY, R_OMEGA0, R_WOB0 = range(11)
-N_CHANNELS = 11
+# recorded channels (the last three: top speed [rad/s], motor torque [N·m] (NaN without a top
+# drive) and the torque of the top string element [N·m])
+R_T, R_U, R_V, R_PHI, R_W, R_D, R_WOB, R_TOB, R_DELAY, R_OMEGA0, R_WOB0, R_TOP_W, R_MOTOR, R_TOP_TORQUE = range(14)
+N_CHANNELS = 14
+# the torsional chain's parameter block after N_PARAMS and its state entries (see `rgd_chain`)
+C_NODES, C_DRIVE, C_INV_J, C_TMAX, C_KP, C_KI, C_ZINV, C_TAU_INV, C_COMP, C_ARRAYS = range(10)
+Y_TOP, Y_TOP_W, Y_INT, Y_TLP, Y_NODES = 5, 6, 7, 8, 9
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def node_angle(y, j, n):
+    """Angle of node j (0: the bit, n: the top) [rad]."""
+    if j == 0:
+        return y[2]
+    if j == n:
+        return y[Y_TOP]
+    return y[Y_NODES + 2 * (j - 1)]
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def bit_spring_torque(y, p, base):
+    """Torque of the element above the bit [N·m] (drives the bit)."""
+    n = int(p[base + C_NODES])
+    return p[base + C_ARRAYS + n] * (node_angle(y, 1, n) - y[2])
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def top_torque(y, p, base):
+    """Torque of the top element, what the top drive carries [N·m]."""
+    n = int(p[base + C_NODES])
+    return p[base + C_ARRAYS + 2 * n - 1] * (y[Y_TOP] - node_angle(y, n - 1, n))
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def motor_torque(y, p, base, omega0, t_top):
+    """Motor torque [N·m] of the drive controller, clipped to [0, T_max], and the rate of its
+    integral (0 while clipped in the error's direction: anti-windup). The reference is
+    Ω0 − (T − T̄)/Z (Z-Torque; 1/Z = 0 for the other drives). With inertia compensation
+    (fraction q = J_c/J of the rotor, C_COMP) the drive adds J_c·ω̇ to the PI's output u; with
+    ω̇ = (T_m − T)/J that is T_m = (u − q·T)/(1 − q), and the rotor moves as one of inertia
+    J − J_c under u − T."""
+    ref = omega0 - (t_top - y[Y_TLP]) * p[base + C_ZINV]
+    e = ref - y[Y_TOP_W]
+    q = p[base + C_COMP]
+    u = (p[base + C_KP] * e + p[base + C_KI] * y[Y_INT] - q * t_top) / (1.0 - q)
+    t_max = p[base + C_TMAX]
+    if u >= t_max:
+        return t_max, (0.0 if e > 0.0 else e)
+    if u <= 0.0:
+        return 0.0, (0.0 if e < 0.0 else e)
+    return u, e
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def chain_torsion(y, dy, p, base, omega0):
+    """Rates of the chain nodes and the top (imposed speed or drive) into dy; returns the
+    torque of the element above the bit [N·m] (the bit's own rates stay the kernel's)."""
+    n = int(p[base + C_NODES])
+    inv = base + C_ARRAYS
+    k = inv + n
+    c = k + n
+    below = p[k] * (node_angle(y, 1, n) - y[2])
+    bit_torque = below
+    for j in range(1, n):
+        i = Y_NODES + 2 * (j - 1)
+        above = p[k + j] * (node_angle(y, j + 1, n) - y[i])
+        dy[i] = y[i + 1]
+        dy[i + 1] = (above - below - p[c + j] * y[i + 1]) * p[inv + j]
+        below = above
+    if p[base + C_DRIVE] == 0.0:
+        dy[Y_TOP] = omega0
+        dy[Y_TOP_W] = 0.0
+        dy[Y_INT] = 0.0
+        dy[Y_TLP] = 0.0
+    else:
+        u, rate = motor_torque(y, p, base, omega0, below)
+        dy[Y_TOP] = y[Y_TOP_W]
+        dy[Y_TOP_W] = (u - below) * p[base + C_INV_J]
+        dy[Y_INT] = rate
+        dy[Y_TLP] = (below - y[Y_TLP]) * p[base + C_TAU_INV]
+    return bit_torque
 
 
 @njit(cache=True, error_model="numpy")
@@ -150,7 +230,11 @@ def rhs(y, dy, wob0, omega0, vb, p, eps, sig, stuck, on_bottom, h_t, h_u, h_v, h
     d_blade, wob, tob, t_star, ptr = bit_forces(y, p, eps, sig, stuck, on_bottom, h_t, h_u, h_v, h_phi, h_w, hlen, ptr)
     dy[0] = y[1]
     dy[1] = (wob0 - p[P_CA] * y[1] - p[P_KA] * (y[0] - y[4]) - wob) * p[P_INV_M]
-    drive = -p[P_KT] * (y[2] - y[5])
+    if p.size > N_PARAMS:
+        drive = chain_torsion(y, dy, p, N_PARAMS, omega0)
+    else:
+        drive = -p[P_KT] * (y[2] - y[5])
+        dy[5] = omega0
     if stuck:
         dy[2] = 0.0
         dy[3] = 0.0
@@ -158,7 +242,6 @@ def rhs(y, dy, wob0, omega0, vb, p, eps, sig, stuck, on_bottom, h_t, h_u, h_v, h
         dy[2] = y[3]
         dy[3] = (drive - p[P_CT] * y[3] - tob) * p[P_INV_I]
     dy[4] = vb
-    dy[5] = omega0
     return d_blade, wob, tob, t_star, drive - tob, ptr
 
 
@@ -198,17 +281,17 @@ def _rk4(y0, t0, h, out, g_out, wob_in, omega_in, vb_in, grid, feed_steady, p, e
     """One RK4 step of length h from (t0, y0) with k1 given; writes y(t0+h) to out and the
     end-point evaluation (k1 of the next step) to g_out's slots; returns end diagnostics."""
     w0, o0, vb = _surface(t0 + 0.5 * h, wob_in, omega_in, vb_in, grid, feed_steady, p, eps, sig, cache)
-    for i in range(6):
+    for i in range(y0.size):
         ytmp[i] = y0[i] + 0.5 * h * k1[i]
     _, _, _, _, _, ptr = rhs(ytmp, k2, w0, o0, vb, p, eps, sig, stuck, on_bottom, h_t, h_u, h_v, h_phi, h_w, hlen, ptr)
-    for i in range(6):
+    for i in range(y0.size):
         ytmp[i] = y0[i] + 0.5 * h * k2[i]
     _, _, _, _, _, ptr = rhs(ytmp, k3, w0, o0, vb, p, eps, sig, stuck, on_bottom, h_t, h_u, h_v, h_phi, h_w, hlen, ptr)
     w1, o1, vb1 = _surface(t0 + h, wob_in, omega_in, vb_in, grid, feed_steady, p, eps, sig, cache)
-    for i in range(6):
+    for i in range(y0.size):
         ytmp[i] = y0[i] + h * k3[i]
     _, _, _, _, _, ptr = rhs(ytmp, k4, w1, o1, vb1, p, eps, sig, stuck, on_bottom, h_t, h_u, h_v, h_phi, h_w, hlen, ptr)
-    for i in range(6):
+    for i in range(y0.size):
         out[i] = y0[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
     if stuck:
         out[3] = 0.0
@@ -226,16 +309,26 @@ def _switch_values(y, d_blade, margin, stuck, on_bottom, g):
 
 @njit(cache=True, error_model="numpy")
 def _append(t, y, h_t, h_u, h_v, h_phi, h_w, status):
-    """Append a point to the angle-indexed history, compacting it when full."""
+    """Append a point to the angle-indexed history, compacting it when full and doubling it when
+    compaction frees less than a quarter (a stuck bit appends at one angle while the look-up
+    stays before the stick). Returns the history arrays (new ones after growth)."""
     hlen = status[S_HLEN]
     if hlen == h_t.size:
         keep_from = max(status[S_PTR] - 2, 0)
         m = hlen - keep_from
-        h_t[:m] = h_t[keep_from:hlen]
-        h_u[:m] = h_u[keep_from:hlen]
-        h_v[:m] = h_v[keep_from:hlen]
-        h_phi[:m] = h_phi[keep_from:hlen]
-        h_w[:m] = h_w[keep_from:hlen]
+        if 4 * m > 3 * hlen:
+            size = 2 * hlen
+            h_t = _grown(h_t, keep_from, m, size)
+            h_u = _grown(h_u, keep_from, m, size)
+            h_v = _grown(h_v, keep_from, m, size)
+            h_phi = _grown(h_phi, keep_from, m, size)
+            h_w = _grown(h_w, keep_from, m, size)
+        else:
+            h_t[:m] = h_t[keep_from:hlen]
+            h_u[:m] = h_u[keep_from:hlen]
+            h_v[:m] = h_v[keep_from:hlen]
+            h_phi[:m] = h_phi[keep_from:hlen]
+            h_w[:m] = h_w[keep_from:hlen]
         status[S_PTR] -= keep_from
         hlen = m
     h_t[hlen] = t
@@ -244,6 +337,15 @@ def _append(t, y, h_t, h_u, h_v, h_phi, h_w, status):
     h_phi[hlen] = y[2]
     h_w[hlen] = y[3]
     status[S_HLEN] = hlen + 1
+    return h_t, h_u, h_v, h_phi, h_w
+
+
+@njit(cache=True, error_model="numpy")
+def _grown(a, keep_from, m, size):
+    """a[keep_from:keep_from + m] at the start of a new zero array of length size."""
+    out = np.zeros(size)
+    out[:m] = a[keep_from:keep_from + m]
+    return out
 
 
 @njit(cache=True, error_model="numpy")
@@ -252,14 +354,15 @@ def integrate(y, t, n_steps, h, wob_in, omega_in, vb_in, grid, feed_steady, p, t
     """Advance the state y at time t by n_steps fixed steps of h [s].
 
     Mutates y, the history arrays, status and the accumulators; records every rec_every-th
-    step into rec[rec_start:]. Returns (t, number of rows recorded)."""
-    k1 = np.empty(6)
-    k2 = np.empty(6)
-    k3 = np.empty(6)
-    k4 = np.empty(6)
-    ytmp = np.empty(6)
-    y_end = np.empty(6)
-    k_end = np.empty(6)
+    step into rec[rec_start:]. Returns (t, number of rows recorded, the history arrays h_t,
+    h_u, h_v, h_phi, h_w: new ones if the history had to grow)."""
+    k1 = np.empty(y.size)
+    k2 = np.empty(y.size)
+    k3 = np.empty(y.size)
+    k4 = np.empty(y.size)
+    ytmp = np.empty(y.size)
+    y_end = np.empty(y.size)
+    k_end = np.empty(y.size)
     g0 = np.empty(2)
     g1 = np.empty(2)
     cache = np.full(4, np.nan)
@@ -318,7 +421,7 @@ def integrate(y, t, n_steps, h, wob_in, omega_in, vb_in, grid, feed_steady, p, t
                         eps, sig, cache, stuck, on_bottom, h_t, h_u, h_v, h_phi, h_w, status[S_HLEN], ptr,
                         k1, k2, k3, k4, ytmp)
                 else:
-                    for i in range(6):
+                    for i in range(y.size):
                         y_end[i] = y[i]
                 h_sub = s * remaining
             # accept the (sub-)step
@@ -335,17 +438,17 @@ def integrate(y, t, n_steps, h, wob_in, omega_in, vb_in, grid, feed_steady, p, t
                 if not on_bottom:
                     acc[A_OFF_T] += h_sub
             t = t + h_sub if which >= 0 else t_goal
-            for i in range(6):
+            for i in range(y.size):
                 y[i] = y_end[i]
             if t >= t_settle and acc[A_STARTED] != 0.0:
                 acc[A_WMAX] = max(acc[A_WMAX], y[3])
                 acc[A_WMIN] = min(acc[A_WMIN], y[3])
             status[S_PTR] = ptr
-            _append(t, y, h_t, h_u, h_v, h_phi, h_w, status)
+            h_t, h_u, h_v, h_phi, h_w = _append(t, y, h_t, h_u, h_v, h_phi, h_w, status)
             ptr = status[S_PTR]
             if which < 0:
                 d_blade, wob, tob, t_star, margin = d_b1, wob1, tob1, ts1, m1
-                for i in range(6):
+                for i in range(y.size):
                     k1[i] = k_end[i]
                 break
             # switch the mode and start the rest of the step from the switch point
@@ -379,13 +482,24 @@ def integrate(y, t, n_steps, h, wob_in, omega_in, vb_in, grid, feed_steady, p, t
             rec[r, R_W] = y[3]
             rec[r, R_D] = p[P_N] * capped_doc(d_blade, p[P_CAP], p[P_WIDTH]) if on_bottom else 0.0
             rec[r, R_WOB] = wob
-            rec[r, R_TOB] = -p[P_KT] * (y[2] - y[5]) if stuck else tob
             rec[r, R_DELAY] = t - t_star
             rec[r, R_OMEGA0] = input_at(omega_in, grid, t)
             rec[r, R_WOB0] = input_at(wob_in, grid, t)
+            if p.size > N_PARAMS:
+                rec[r, R_TOB] = bit_spring_torque(y, p, N_PARAMS) if stuck else tob
+                rec[r, R_TOP_TORQUE] = top_torque(y, p, N_PARAMS)
+                if p[N_PARAMS + C_DRIVE] != 0.0:
+                    rec[r, R_TOP_W] = y[Y_TOP_W]
+                    rec[r, R_MOTOR] = motor_torque(y, p, N_PARAMS, rec[r, R_OMEGA0], rec[r, R_TOP_TORQUE])[0]
+                else:
+                    rec[r, R_TOP_W] = rec[r, R_OMEGA0]
+            else:
+                rec[r, R_TOB] = -p[P_KT] * (y[2] - y[5]) if stuck else tob
+                rec[r, R_TOP_TORQUE] = p[P_KT] * (y[5] - y[2])
+                rec[r, R_TOP_W] = rec[r, R_OMEGA0]
             n_rec += 1
     status[S_PTR] = ptr
     status[S_STUCK] = 1 if stuck else 0
     status[S_ON] = 1 if on_bottom else 0
     status[S_LAYER] = layer
-    return t, n_rec
+    return t, n_rec, h_t, h_u, h_v, h_phi, h_w

@@ -15,7 +15,7 @@ from collections import Counter, deque
 
 import numpy as np
 
-from ..advisory import Advisory, Context, KnowledgeBase, Window, advise, derive_facts
+from ..advisory import Conclusion, Context, KnowledgeBase, Window, advise, derive_facts
 from ..advisory.facts import DERIVED_TRACKS
 from ..io.channels import CHANNELS
 from ..physics._checks import require_between, require_positive
@@ -46,7 +46,7 @@ class AdvisorStream:
         self.skipped: Counter = Counter()
         self.runs = 0
 
-    def add(self, t_s: float, values: dict[str, float]) -> list[Advisory] | None:
+    def add(self, t_s: float, values: dict[str, float]) -> list[Conclusion] | None:
         """One frame's canonical channels and derived tracks (SI); the new advisories when the
         advisor ran on it (None when it did not)."""
         row = np.full(len(NAMES), math.nan)

@@ -36,21 +36,14 @@ import math
 from collections import Counter, deque
 from dataclasses import dataclass, field
 
-from ..io.channels import Channel, Frame
+from ..io.channels import DERIVED, Channel, Frame, produced_by
 from ..physics.hydraulics import bit_pressure_drop
 from ..physics.specific_energy import hmse, mse, msi_from_mse
 
-PRODUCER = "drilltwin.twin.derived"
+PRODUCER = DERIVED
 
-TRACKS: dict[str, Channel] = {c.name: c for c in (
-    Channel("mse", "Pa", "mechanical specific energy (Teale) from surface WOB, torque and speed", 0.0, math.inf),
-    Channel("hmse", "Pa", "hydro-mechanical specific energy (thesis Eq. 2)", 0.0, math.inf),
-    Channel("msi", "Pa*s/m", "mechanical specific impulse MSE/ROP", 0.0, math.inf),
-    Channel("depth_of_cut", "m", "depth of cut per revolution 2π·ROP/Ω", 0.0, math.inf),
-    Channel("bit_speed_swing", "rad/s", "bit-speed swing amplitude estimated from the surface torque range",
-            0.0, math.inf),
-)}
-"""The derived tracks, their SI units and valid ranges (for Store.define_channel)."""
+TRACKS: dict[str, Channel] = produced_by(PRODUCER)
+"""This module's tracks, as the registry (drilltwin.io.channels.TRACKS) declares them."""
 
 
 def _positive_or_none(name: str, value: float | None) -> float | None:

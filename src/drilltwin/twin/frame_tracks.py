@@ -14,12 +14,12 @@ from dataclasses import dataclass, field
 from ..app import Case
 from ..config import Scenario
 from ..estimate.ekf import Estimate, RockBitEKF
-from ..io.channels import Frame
+from ..io.channels import EKF, Frame, produced_by
 from ..io.store import Store
-from .derived import PRODUCER, TRACKS, DerivedSettings, DerivedTracks, StickSlipMonitor
+from .derived import PRODUCER, DerivedSettings, DerivedTracks, StickSlipMonitor
 from .string_friction import StringFriction
 from .well_ops import PRODUCER as WELL_OPS_PRODUCER
-from .well_ops import WELL_OPS_TRACKS, Notice, WellOps
+from .well_ops import Notice, WellOps
 
 log = logging.getLogger(__name__)
 
@@ -31,12 +31,6 @@ wants one advisory for an episode, not one a minute."""
 STICK_SLIP_CERTAINTY = 0.7
 """Certainty factor given to a stick-slip advisory [-]: a judgement, not a measured rate (the
 indicator reads sampled surface torque; see twin.derived.StickSlipMonitor)."""
-
-ESTIMATE_TRACKS = {"epsilon": "rock-strength estimate: intrinsic specific energy ε (EKF)",
-                   "epsilon_low": "lower end of the ε interval (EKF)",
-                   "epsilon_high": "upper end of the ε interval (EKF)"}
-"""The estimator's tracks in the store [Pa]."""
-
 
 @dataclass
 class FrameResult:
@@ -74,14 +68,10 @@ class FrameTracks:
         self._stick_slip_said_s = -math.inf
 
     def define_channels(self, store: Store) -> None:
-        """Every track this may derive, with its unit and valid range, in the store."""
-        for c in TRACKS.values():
-            store.define_channel(c.name, c.unit, PRODUCER, c.description, c.low, c.high)
-        for name, text in ESTIMATE_TRACKS.items():
-            store.define_channel(name, "Pa", "drilltwin.estimate.ekf", text, 0.0, math.inf)
-        if self.well_ops is not None:
-            for c in WELL_OPS_TRACKS.values():
-                store.define_channel(c.name, c.unit, WELL_OPS_PRODUCER, c.description, c.low, c.high)
+        """Every track this may derive in the store (units and ranges: the track registry)."""
+        for producer in (PRODUCER, EKF, *((WELL_OPS_PRODUCER,) if self.well_ops is not None else ())):
+            for name in produced_by(producer):
+                store.define_channel(name)
 
     def __call__(self, frame: Frame, last_time_s: float | None) -> FrameResult:
         """The derivations of one frame; last_time_s: the previous frame's time [s] (None: first)."""
@@ -135,7 +125,7 @@ class FrameTracks:
         out.tracks |= update.tracks
         out.notices += update.notices
 
-    def _at_the_bit(self, frame: Frame) -> Frame:
+    def at_the_bit(self, frame: Frame) -> Frame:
         """The frame with the string's friction torque (soft-string, along the scenario's survey)
         taken off the surface torque, as the estimator's model has no string friction."""
         v = frame.values
@@ -154,7 +144,7 @@ class FrameTracks:
             self.skipped[f"estimator: no {', '.join(missing)}"] += 1
             return {}
         try:
-            est = self.estimator.add_frame(self._at_the_bit(frame))
+            est = self.estimator.add_frame(self.at_the_bit(frame))
         except ValueError as exc:
             self.skipped["estimator refused the sample"] += 1
             log.warning("estimator: %s", exc)

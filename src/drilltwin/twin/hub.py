@@ -1,6 +1,7 @@
 """The twin's in-process data hub: the state between the twin runtime and its viewers.
 
-The runtime publishes, per well, in SI (names and units in TRACKS):
+The runtime publishes, per well, in SI (names and units in TRACKS, the track registry of
+drilltwin.io.channels):
 
     hub.publish_frame("A-1", frame, {"mse": 180e6, "msi": 6.5e10, "epsilon": 150e6,
                                      "epsilon_low": 140e6, "epsilon_high": 161e6})
@@ -38,39 +39,28 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..control.envelope import Decision
-from ..io.channels import CHANNELS, Channel, Frame
+from ..io.advisory import Advisory
+from ..io.channels import CHANNELS, Channel, Frame, produced_by
+from ..io.channels import SETPOINTS as SETPOINT_PRODUCER
+from ..io.channels import TRACKS as REGISTRY
 from ..physics._checks import require_between, require_finite, require_nonnegative
 from ..sim.stability_map import StabilityMap
 from ._hub_buffers import DepthBinner, Ring
-from .well_ops import WELL_OPS_TRACKS
 
 _INF = math.inf
 
-DERIVED: dict[str, Channel] = {**{c.name: c for c in (
-    Channel("mse", "Pa", "mechanical specific energy (Teale)", 0.0, _INF),
-    Channel("hmse", "Pa", "hydro-mechanical specific energy", 0.0, _INF),
-    Channel("msi", "Pa*s/m", "mechanical specific impulse MSE/ROP", 0.0, _INF),
-    Channel("epsilon", "Pa", "rock-strength estimate: intrinsic specific energy ε", 0.0, _INF),
-    Channel("epsilon_low", "Pa", "lower end of the ε confidence interval", 0.0, _INF),
-    Channel("epsilon_high", "Pa", "upper end of the ε confidence interval", 0.0, _INF),
-)}, **WELL_OPS_TRACKS}
+DERIVED: dict[str, Channel] = {n: c for n, c in REGISTRY.items() if c.producer not in (None, SETPOINT_PRODUCER)}
 """Tracks the runtime derives from the frames (the `derived` argument of publish_frame)."""
 
-SETPOINTS: dict[str, Channel] = {c.name: c for c in (
-    Channel("wob_setpoint", "N", "WOB set point in force", 0.0, CHANNELS["wob"].high),
-    Channel("rotary_speed_setpoint", "rad/s", "surface rotary-speed set point in force",
-            0.0, CHANNELS["rotary_speed"].high),
-)}
+SETPOINTS: dict[str, Channel] = produced_by(SETPOINT_PRODUCER)
 """The set point in force, recorded with every frame (set points against actuals)."""
 
-TRACKS: dict[str, Channel] = {**CHANNELS, **DERIVED, **SETPOINTS}
-"""Every column of the hub's histories: canonical channels, derived tracks, set points."""
+TRACKS: dict[str, Channel] = REGISTRY
+"""Every column of the hub's histories: every track of the registry (canonical channels,
+derived tracks, set points)."""
 
 _COLUMNS = tuple(TRACKS)
 _COLUMN = {name: i for i, name in enumerate(_COLUMNS)}
-
-SEVERITIES = ("info", "warning", "alarm")
-MODES = ("nmpc", "static", "advisory")
 
 
 def _check(ok: bool, name: str, value: object, valid: str) -> None:
@@ -135,36 +125,11 @@ class HubSettings:
 
 
 @dataclass(frozen=True)
-class Advisory:
-    """An advisory or alarm: time_s [s]; severity, one of SEVERITIES; code, a short stable
-    identifier; message, the advice; certainty [-] in [0, 1], the rule's certainty factor;
-    why, the facts and rules behind it."""
-
-    time_s: float
-    severity: str
-    code: str
-    message: str
-    certainty: float
-    why: tuple[str, ...] = ()
-
-    def __post_init__(self) -> None:
-        require_finite("advisory time_s", self.time_s)
-        _check(self.severity in SEVERITIES, "advisory severity", self.severity, f"valid: {', '.join(SEVERITIES)}")
-        _text("advisory code", self.code)
-        _text("advisory message", self.message)
-        require_between("advisory certainty", self.certainty, 0.0, 1.0)
-        object.__setattr__(self, "why", tuple(_text("advisory why", w) for w in self.why))
-
-    def to_dict(self) -> dict:
-        return {"time_s": float(self.time_s), "severity": self.severity, "code": self.code, "message": self.message,
-                "certainty": float(self.certainty), "why": list(self.why)}
-
-
-@dataclass(frozen=True)
 class ControllerState:
-    """The auto-driller: time_s [s]; engaged; mode, one of MODES; solve_time_s, duration of
-    the last solve [s] (None before the first); fallbacks, how many steps fell back (shifted
-    plan or hold) so far; status, a short word on the last step."""
+    """The auto-driller: time_s [s]; engaged; mode, the policy's name ("advisory": none);
+    solve_time_s, duration of the last solve [s] (None before the first); fallbacks, how many
+    steps fell back (shifted plan or hold) so far; status, a short word on the last step;
+    plan: the planned (t [s], WOB [N], Ω [rad/s]) over the horizon, or None."""
 
     time_s: float
     engaged: bool
@@ -172,11 +137,12 @@ class ControllerState:
     solve_time_s: float | None = None
     fallbacks: int = 0
     status: str = ""
+    plan: tuple | None = None
 
     def __post_init__(self) -> None:
         require_finite("controller time_s", self.time_s)
         _check(isinstance(self.engaged, bool), "controller engaged", self.engaged, "must be True or False")
-        _check(self.mode in MODES, "controller mode", self.mode, f"valid: {', '.join(MODES)}")
+        _text("controller mode", self.mode)
         if self.solve_time_s is not None:
             require_nonnegative("controller solve_time_s", self.solve_time_s)
         _check(isinstance(self.fallbacks, int) and self.fallbacks >= 0, "controller fallbacks", self.fallbacks,
@@ -186,7 +152,9 @@ class ControllerState:
     def to_dict(self) -> dict:
         return {"time_s": float(self.time_s), "engaged": self.engaged, "mode": self.mode,
                 "solve_time_s": None if self.solve_time_s is None else float(self.solve_time_s),
-                "fallbacks": self.fallbacks, "status": self.status}
+                "fallbacks": self.fallbacks, "status": self.status,
+                "plan": None if self.plan is None else {k: [float(x) for x in v] for k, v in
+                                                         zip(("t_s", "wob_n", "omega_rad_s"), self.plan)}}
 
 
 Answer = Decision | Awaitable[Decision]
@@ -194,13 +162,21 @@ Answer = Decision | Awaitable[Decision]
 
 @dataclass(frozen=True)
 class Actions:
-    """The runtime's answers to the dashboard: engage(user), disengage(user) and
-    propose_setpoints(wob_n [N], omega_rad_s [rad/s], user), each returning the runtime's
-    drilltwin.control.envelope.Decision, directly or as an awaitable."""
+    """The runtime's answers to the dashboard: engage(user), disengage(user),
+    propose_setpoints(wob_n [N], omega_rad_s [rad/s], user) and manual(user) (the driller drives
+    by hand), each returning the runtime's drilltwin.control.envelope.Decision, directly or as an
+    awaitable."""
 
     engage: Callable[[str], Answer]
     disengage: Callable[[str], Answer]
     propose_setpoints: Callable[[float, float, str], Answer]
+    manual: Callable[[str], Answer] | None = None
+
+
+def _manual(actions: Actions, well: str) -> Callable[[str], Answer]:
+    if actions.manual is None:
+        raise LookupError(f"well {well!r}: its runtime offers no manual driving")
+    return actions.manual
 
 
 def decision_dict(decision: Decision) -> dict:
@@ -310,7 +286,8 @@ class TwinHub:
         for source, vocabulary, values in (("frame", CHANNELS, frame.values), ("derived", DERIVED, derived or {})):
             for name, value in values.items():
                 if name not in vocabulary:
-                    raise KeyError(f"{source}: unknown track {name!r}; valid: {', '.join(vocabulary)}")
+                    raise KeyError(f"{source}: unknown track {name!r}; valid: {', '.join(vocabulary)} "
+                                   "(tracks are declared in the registry, drilltwin.io.channels.TRACKS)")
                 row[_COLUMN[name]] = _track_value(source, vocabulary[name], value)
         low, mid, high = (row[_COLUMN[n]] for n in ("epsilon_low", "epsilon", "epsilon_high"))
         _check(not (low > mid or mid > high or low > high), "derived epsilon interval", (low, mid, high),
@@ -351,7 +328,7 @@ class TwinHub:
             self._broadcast([{"type": "setpoints", "well": well, **entry}])
 
     def publish_advisory(self, well: str, advisory: Advisory) -> None:
-        _check(isinstance(advisory, Advisory), "advisory", advisory, "must be a drilltwin.twin.hub.Advisory")
+        _check(isinstance(advisory, Advisory), "advisory", advisory, "must be a drilltwin.io.advisory.Advisory")
         entry = advisory.to_dict()
         with self._lock:
             self._well(well).advisories.append(entry)
@@ -460,7 +437,7 @@ class TwinHub:
             wells = {n: self._wells[n].snapshot(n, n in self._actions) for n in names}
             audit = list(self._audit)
         return {"server_time_s": self._clock(),
-                "tracks": {n: {"unit": c.unit, "description": c.description} for n, c in TRACKS.items()},
+                "tracks": {n: c.to_dict() for n, c in TRACKS.items()},
                 "wells": wells, "audit": audit}
 
     def history(self, well: str, tracks: Sequence[str], seconds: float) -> History:
@@ -501,6 +478,11 @@ class TwinHub:
 
     async def disengage(self, well: str, user: str) -> Decision:
         return await self._act(well, "disengage", user, {}, lambda a: a.disengage(user))
+
+    async def manual(self, well: str, user: str) -> Decision:
+        """The driller takes over and drives by hand; the runtime's Decision (LookupError if the
+        well's runtime offers no manual driving)."""
+        return await self._act(well, "manual", user, {}, lambda a: _manual(a, well)(user))
 
     async def propose_setpoints(self, well: str, wob_n: float, omega_rad_s: float, user: str) -> Decision:
         """Pass a set-point proposal (W [N], Ω [rad/s]) to the runtime unchanged; its Decision."""

@@ -37,21 +37,21 @@ import numpy as np
 
 from ..config import Scenario
 from ..estimate.rig_state import RigState, RigStateSettings, breakdown, classify_rig_states
-from ..io.channels import CHANNELS, Frame
+from ..io.channels import CHANNELS, DERIVED, EKF, RIG_STATE, TRACKS, WELL_OPS, Frame
 from ..io.read import read_log
 from ..io.store import Store, open_store
 from ..io.wits0 import ParseReport, parse_lines, read_capture_lines
 from ._replay_rock import RockWindow, rock_strength
 from .hub import TwinHub
 from .runtime import Twin, TwinSettings, TwinSummary
-from .well_ops import WELL_OPS_TRACKS
 
 REPLAY_FLUSH_FRAMES = 2000
 """Frames per store flush in a replay (a live feed flushes more often, see TwinSettings)."""
 FORMATS = ("auto", "wits0", "witsml", "csv", "las")
 _SUFFIXES = {".wits": "wits0", ".wits0": "wits0", ".xml": "witsml", ".csv": "csv", ".las": "las"}
-TRACK_COLUMNS = ("hole_depth", "bit_depth", "rop", "wob", "rotary_speed", "surface_torque", "mse", "hmse", "msi",
-                 "depth_of_cut", "epsilon", "epsilon_low", "epsilon_high", "rig_state", *WELL_OPS_TRACKS)
+TRACK_COLUMNS = ("hole_depth", "bit_depth", "rop", "wob", "rotary_speed", "surface_torque",
+                 *(n for n, c in TRACKS.items() if c.producer in (DERIVED, EKF, RIG_STATE, WELL_OPS)))
+"""The columns of tracks.csv: the drilling channels and every track the replay derives (the registry's)."""
 RIG_STATE_INPUTS = {"hole_depth": "hole_depth_m", "bit_depth": "bit_depth_m", "block_position": "block_position_m",
                     "hook_load": "hook_load_n", "rotary_speed": "rotary_speed_rad_s", "flow_in": "flow_in_m3_s",
                     "standpipe_pressure": "standpipe_pressure_pa", "wob": "wob_n", "rop": "rop_m_s"}
@@ -194,13 +194,9 @@ def hole_depth_summary(hole: np.ndarray | None, time_s: np.ndarray) -> tuple[dic
                      "this channel is probably a bit depth (map it with --channels)"]
 
 
-RIG_STATE_PRODUCER = "drilltwin.estimate.rig_state"
-
-
 def store_rig_states(store: Store, well: str, recording: Recording, codes: np.ndarray) -> None:
     """The rig state of every frame as the track `rig_state` (RigState code, unit 1)."""
-    store.define_channel("rig_state", "1", RIG_STATE_PRODUCER, "rig state (drilltwin.estimate.rig_state.RigState)",
-                         0, max(RigState))
+    store.define_channel("rig_state")
     store.append(well, [Frame(f.time_s, {"rig_state": float(c)}) for f, c in zip(recording.frames, codes)])
     store.flush()
 

@@ -6,10 +6,14 @@ different strength), its OPC UA control server, and a WITS0 TCP feed of its fram
     ...
     await side.stop()
 
-The RigServer (drilltwin.io.opcua_rig) advances the rig by `frame_interval_s` of simulated
-time every frame_interval_s / speedup of wall time; each frame it produces is also encoded as
-a WITS0 record 01 (drilltwin.io.wits0.encode_frame, time stamped to the whole second) and sent
-to every client of a Wits0Server on loopback. Simulated time starts at the rig's epoch_s.
+The RigServer (drilltwin.io.opcua_rig) advances the rig in surface steps of 1/surface_rate_hz
+of simulated time, one every 1/(surface_rate_hz · speedup) of wall time, and after each step
+writes the surface measurements (hook load, WOB, torque, rotary speed, block position,
+standpipe pressure, hole and bit depth) to OPC UA with one SourceTimestamp, the rig's UNIX
+time (epoch_s + simulated time); the other measurements and Status/ every frame_interval_s.
+The frame of every frame_interval_s (the rig's report at the end of that surface step, so its
+ROP and flow out are over that step) is also encoded as a WITS0 record 01 (drilltwin.io.wits0.encode_frame, time stamped to the whole
+second) and sent to every client of a Wits0Server on loopback: the 1-Hz recording feed.
 
 For fault drills: `cut_feed` closes the WITS0 server (clients see the connection closed and
 cannot reconnect), `restore_feed` opens it again on the same port, `mute`/`unmute` stop and
@@ -38,11 +42,13 @@ log = logging.getLogger(__name__)
 class RigSideSettings:
     """speedup: simulated seconds per wall second [-]; frame_interval_s: simulated time between
     frames, a whole number of seconds (WITS0 time items have 1-s resolution) [s];
+    surface_rate_hz: surface steps per simulated second, a whole number per frame [Hz];
     heartbeat_timeout_s: the rig's watchdog on the client's heartbeat [wall s]; host, ports:
     where the OPC UA and WITS0 servers listen (port 0: a free one)."""
 
     speedup: float = 30.0
     frame_interval_s: float = 1.0
+    surface_rate_hz: float = 10.0
     heartbeat_timeout_s: float = 2.0
     host: str = "127.0.0.1"
     wits_port: int = 0
@@ -56,20 +62,33 @@ class RigSideSettings:
         fi = self.frame_interval_s
         if not (math.isfinite(fi) and fi >= 1 and fi == round(fi)):
             raise ValueError(f"frame_interval_s = {fi!r}: valid range a whole number of seconds >= 1")
+        rate = self.surface_rate_hz
+        if not (math.isfinite(rate) and rate > 0 and abs(rate * fi - round(rate * fi)) < 1e-9 and rate * fi >= 1):
+            raise ValueError(f"surface_rate_hz = {rate!r}: valid range > 0 with a whole number >= 1 of steps "
+                             f"per frame_interval_s = {fi!r} s")
+
+    @property
+    def steps_per_frame(self) -> int:
+        """Surface steps in one frame interval [-]."""
+        return round(self.surface_rate_hz * self.frame_interval_s)
 
 
 class _StreamingRig:
-    """The rig as the RigServer sees it: every frame it advances to also goes out as WITS0."""
+    """The rig as the RigServer sees it: the frame of every frame interval also goes out as WITS0."""
 
     def __init__(self, rig: VirtualRig, side: RigSide):
         self._rig, self._side = rig, side
+        self._steps = 0
 
     def __getattr__(self, name: str):
         return getattr(self._rig, name)
 
     def advance(self, dt_s: float) -> Frame:
         frame = self._rig.advance(dt_s)
-        self._side._send(frame)
+        self._side.last_frame = frame
+        self._steps += 1
+        if self._steps % self._side.settings.steps_per_frame == 0:
+            self._side._send(frame)
         return frame
 
 
@@ -82,8 +101,10 @@ class RigSide:
         self.scenario, self.settings = scenario, settings
         self.rig = VirtualRig(scenario, rig_settings or RigSettings(epoch_s=float(int(time.time()))))
         self.server = RigServer(_StreamingRig(self.rig, self), certificates, dict(users), host=settings.host,
-                                port=settings.opcua_port, update_period_s=settings.frame_interval_s / settings.speedup,
-                                speedup=settings.speedup, heartbeat_timeout_s=settings.heartbeat_timeout_s)
+                                port=settings.opcua_port,
+                                update_period_s=1.0 / (settings.surface_rate_hz * settings.speedup),
+                                speedup=settings.speedup, heartbeat_timeout_s=settings.heartbeat_timeout_s,
+                                frame_every=settings.steps_per_frame, stamp_rig_time=True)
         self.wits: Wits0Server | None = None
         self.wits_port = settings.wits_port
         self.endpoint = ""
@@ -138,7 +159,6 @@ class RigSide:
         self.muted = False
 
     def _send(self, frame: Frame) -> None:
-        self.last_frame = frame
         if self.muted or self.wits is None:
             return
         try:

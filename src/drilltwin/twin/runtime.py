@@ -9,7 +9,8 @@ control system (see /work/shared/DESIGN.md, "Data flow").
         operations (pore pressure, ECD, kick detection, solids, surge/swab, heave and the
         expert-system advisor: twin.well_ops), and the advisories they raise
       → estimator (ε, σ, μ, wear flat: estimate.ekf.RockBitEKF, one estimate per window)
-      → controller (every `control_period_s`: twin._controller, static optimiser by default)
+      → policy (drilltwin.control.policy: the NMPC on the rig's 10-Hz samples, or the static
+        optimum every `control_period_s`), asked in a worker thread, off the event loop
       → safety envelope (control.envelope: limits, ramps, watchdog, driller override)
       → rig (OPC UA: io.opcua_rig.RigClient.write_set_point, heartbeat)
     and everything to the hub (twin.hub.TwinHub) that the dashboard reads and acts through.
@@ -39,6 +40,7 @@ it (already stored), so a restarted twin resumes without duplicates.
 from __future__ import annotations
 
 import asyncio
+import concurrent.futures
 import contextlib
 import logging
 import math
@@ -60,16 +62,17 @@ from ..control.envelope import (
     SafetyEnvelope,
     Status,
 )
+from ..control.policy import Policy, Proposal
+from ..control.sensors import Reading
 from ..estimate.ekf import Estimate, RockBitEKF
 from ..io.channels import Frame
-from ..io.store import Advisory as StoredAdvisory
+from ..io.advisory import Advisory
 from ..io.store import SetPointRecord, Store
 from ..io.wits0_net import Wits0Client
-from ._controller import Controller, Proposal
 from .derived import DerivedSettings, StickSlipMonitor
 from .frame_tracks import FrameTracks
 from .hub import DERIVED as HUB_DERIVED
-from .hub import Actions, Advisory, ControllerState, TwinHub
+from .hub import Actions, ControllerState, TwinHub
 from .well_ops import WellOps
 
 log = logging.getLogger(__name__)
@@ -80,6 +83,10 @@ REFUSALS_ALARM = 3
 FLUSH_DEFER_LIMIT = 5
 """While engaged, a due flush waits for the next control step, but never past this many times
 flush_every frames."""
+
+RIG_REQUEST_TIMEOUT_S = 5.0
+"""Wall time after which a request to the rig counts as failed [s]."""
+
 
 class RigLink(Protocol):
     """What the twin needs of the rig's control system (drilltwin.io.opcua_rig.RigClient)."""
@@ -212,7 +219,9 @@ class Twin:
     scenario: the well (bit and string for the estimator, the stick-slip monitor and the
     envelope's limits; None for a feed of an unknown well: no estimates, no stick-slip, no
     rig); store, hub: where data goes; rig: the rig's control system (None: advisory only,
-    nothing is written); controller: the auto-driller (None: none); limits: the envelope's
+    nothing is written); controller: the auto-driller, a drilltwin.control.policy.Policy (None:
+    none; one that needs `sample_rate_hz` is stepped on each high-rate `sample`, others every
+    control_period_s on the frames); limits: the envelope's
     (default from the scenario); estimator, stick_slip: default from the scenario's case (None:
     none); derived: settings of the derived tracks (default: the scenario's bit diameter);
     well_ops: the well-operations tracks and advisories (default: from the scenario; None: none);
@@ -221,7 +230,7 @@ class Twin:
     """
 
     def __init__(self, scenario: Scenario | None, store: Store, hub: TwinHub, settings: TwinSettings, *,
-                 rig: RigLink | None = None, controller: Controller | None = None,
+                 rig: RigLink | None = None, controller: Policy | None = None,
                  limits: EnvelopeLimits | None = None, estimator: RockBitEKF | None | str = "default",
                  stick_slip: StickSlipMonitor | None | str = "default", derived: DerivedSettings | None = None,
                  well_ops: WellOps | None | str = "default",
@@ -237,11 +246,17 @@ class Twin:
         self.tracks = FrameTracks(case, scenario, estimator=estimator, stick_slip=stick_slip, derived=derived,
                                   well_ops=well_ops, epsilon_level=settings.epsilon_level)
         self.envelope: SafetyEnvelope | None = None
-        self.engaged = False
+        self.engaged = False        # the twin commands the rig (its auto-driller, or a driller by hand)
+        self.manual = False         # ... by hand: the policy is not asked
         self.frames = self.acknowledged = 0
         self.proposals = self.accepted = self.refused = self.changes = 0
         self.feed: Wits0Client | None = None
         self._latest: _Received | None = None
+        self._sample: tuple[float, dict[str, float], float] | None = None   # (t [s], values, wall s)
+        self._sample_depth: tuple[float, float] | None = None              # (t [s], bit depth [m])
+        self._fresh_sample = False
+        self.samples = 0
+        self._policy_thread = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="drilltwin-policy")
         self._written: Command | None = None
         self._published_map = None
         self._refused_in_row = 0
@@ -254,7 +269,7 @@ class Twin:
         self._tasks: set[asyncio.Task] = set()
         self._prepare_store()
         self.resume_after = store.last_index(self.well)
-        hub.register_actions(self.well, Actions(self.engage, self.disengage, self.propose_setpoints))
+        hub.register_actions(self.well, Actions(self.engage, self.disengage, self.propose_setpoints, self.take_manual))
 
     def _prepare_store(self) -> None:
         self.store.add_well(self.well, self.settings.description or getattr(self.scenario, "name", ""))
@@ -285,7 +300,8 @@ class Twin:
         await self._halt(("the twin is stopping",), "TWIN_STOPPED", "info")
         self.flush()
         if self.controller is not None:
-            self.controller.close()
+            await self._ask(self.controller.close)
+        self._policy_thread.shutdown(wait=False)
 
     def _spawn(self, job) -> None:
         task = asyncio.get_running_loop().create_task(job)
@@ -341,6 +357,71 @@ class Twin:
                 return
         self._new_frame.set()
 
+    def sample(self, time_s: float, values: dict[str, float], received_wall_s: float | None = None) -> None:
+        """Take one high-rate surface sample (rig time time_s [s]; canonical channels, SI: wob,
+        hook_load, surface_torque, rotary_speed, bit_depth, ...) from the rig's control system:
+        not stored (the frames are the record), but the control input of a policy that needs
+        `sample_rate_hz`."""
+        wall = time.perf_counter() if received_wall_s is None else received_wall_s
+        if self._sample is not None and time_s <= self._sample[0]:
+            self._track.skipped["sample not after the previous sample"] += 1
+            return
+        self._sample, self._fresh_sample = (time_s, dict(values), wall), True
+        self.samples += 1
+        if self.engaged and not self.manual and self._high_rate():
+            self._new_frame.set()
+
+    def rig_link_changed(self, up: bool, reason: str) -> None:
+        """The rig's control link went down or came back (RigClient.on_link). Down: nothing more
+        is written and the alarm says so (the rig's own heartbeat watchdog holds it). Back:
+        commanding resumes only when a driller engages again."""
+        if not up:
+            if not self._stop_commanding((f"rig link lost: {reason}",), "RIG_LINK_LOST"):
+                self.advise("alarm", "RIG_LINK_LOST", f"rig link lost: {reason}; nothing can be written to the rig", 1.0)
+            return
+        self.advise("info", "RIG_LINK_RESTORED", f"rig link back ({reason}); the twin writes again only when a "
+                    "driller engages (or takes over)", 1.0)
+
+    def _high_rate(self) -> bool:
+        """The policy is stepped on samples: it needs a rate, and samples come."""
+        return self.controller is not None and self.controller.sample_rate_hz is not None and self._sample is not None
+
+    def _reading(self) -> tuple[Reading, float]:
+        """The policy's input now, and the wall time its data arrived: the latest high-rate sample
+        if the policy is stepped on samples, else the latest frame; surface torque less the
+        string's friction (as for the estimator); ROP from the bit depth's change between
+        samples (a frame's own ROP otherwise)."""
+        if self._high_rate():
+            t, v, wall = self._sample
+            fresh, self._fresh_sample = self._fresh_sample, False
+            rop = v.get("rop", 0.0)
+            if "bit_depth" in v and self._sample_depth is not None and t > self._sample_depth[0]:
+                rop = (v["bit_depth"] - self._sample_depth[1]) / (t - self._sample_depth[0])
+            if fresh and "bit_depth" in v:
+                self._sample_depth = (t, v["bit_depth"])
+        else:
+            t, v, wall, fresh = self._latest.frame.time_s, self._latest.frame.values, self._latest.wall_s, True
+            rop = v.get("rop", 0.0)
+        at_bit = self.tracks.at_the_bit(Frame(t, v)).values
+        depth = v.get("bit_depth", v.get("hole_depth", math.nan))
+        return Reading(t, v["wob"], v.get("hook_load", math.nan), at_bit["surface_torque"], v["rotary_speed"], rop,
+                       depth, fresh, self.tracks.estimate), wall
+
+    async def _rig(self, request):
+        """A request to the rig that gives up after RIG_REQUEST_TIMEOUT_S (a request lost with its
+        link must not hold up the control loop)."""
+        task = asyncio.ensure_future(request)
+        done, _ = await asyncio.wait({task}, timeout=RIG_REQUEST_TIMEOUT_S)
+        if not done:        # cancelled, not awaited: a client that swallows the cancellation must not hang us
+            task.cancel()
+            task.add_done_callback(lambda t: t.cancelled() or t.exception())
+            raise TimeoutError(f"the rig did not answer within {RIG_REQUEST_TIMEOUT_S:g} s")
+        return task.result()
+
+    async def _ask(self, method, *args):
+        """A policy method called in the policy's worker thread (its solves never block ingest)."""
+        return await asyncio.get_running_loop().run_in_executor(self._policy_thread, method, *args)
+
     def _note_depth(self, frame: Frame) -> None:
         depth = frame.values.get("hole_depth")
         if depth is not None:
@@ -364,9 +445,9 @@ class Twin:
     # --- advisories -------------------------------------------------------------------------
     def advise(self, severity: str, code: str, message: str, certainty: float, why: tuple[str, ...] = ()) -> None:
         """An advisory to the store and the hub (alarms also to the summary)."""
-        now = self.clock()
-        self.store.add_advisory(self.well, StoredAdvisory(now, severity, code, message, certainty))
-        self.hub.publish_advisory(self.well, Advisory(now, severity, code, message, certainty, why))
+        advisory = Advisory(self.clock(), severity, code, message, certainty, why)
+        self.store.add_advisory(self.well, advisory)
+        self.hub.publish_advisory(self.well, advisory)
         self._track.advisories[code] += 1
         if severity == "alarm":
             self._track.alarms.append(f"{code}: {message}")
@@ -407,7 +488,7 @@ class Twin:
             await asyncio.sleep(self.settings.heartbeat_period_s)
             if self.engaged and self.rig is not None:
                 try:
-                    await self.rig.heartbeat()
+                    await self._rig(self.rig.heartbeat())
                 except Exception as exc:
                     log.warning("rig heartbeat failed: %r", exc)
 
@@ -415,15 +496,23 @@ class Twin:
         while True:
             await self._new_frame.wait()
             self._new_frame.clear()
-            if not self.engaged or self.controller is None:
+            if not self.engaged or self.manual or self.controller is None:
                 continue
             now = self.clock()
-            if self._last_control is not None and now - self._last_control < self.settings.control_period_s:
+            period = (1.0 / self.controller.sample_rate_hz if self._high_rate() else self.settings.control_period_s)
+            if self._last_control is not None and now - self._last_control < 0.5 * period:
                 continue
             self._last_control = now
-            latest = self._latest
-            proposal = self.controller.propose(now, self.envelope.last_safe, self.tracks.estimate)
-            await self._decide(proposal, now, self.settings.actor, latest.wall_s)
+            reading, wall = self._reading()
+            try:
+                proposal = await self._ask(self.controller.propose, now, reading)
+            except Exception as exc:   # a failing policy must not leave the rig commanded by nobody
+                log.exception("policy %s failed", self.controller.name)
+                await self._halt((f"the {self.controller.name} policy failed: {type(exc).__name__}: {exc}",))
+                continue
+            if not self.engaged or self.manual:        # disengaged (or taken over) while the policy thought
+                continue
+            await self._decide(proposal, now, self.settings.actor, wall, applied_to_policy=True)
             self._publish_controller(self.controller.status if self.engaged else "disengaged")
             self._publish_map()
             if self._flush_due:
@@ -441,15 +530,17 @@ class Twin:
                 self.advise("info", "NO_STABILITY_MAP", f"the regime map was not published: {exc}", 1.0)
 
     # --- deciding and writing ---------------------------------------------------------------
-    async def _decide(self, proposal: Proposal, now: float, actor: str, received_wall_s: float | None) -> Decision:
-        """Envelope, rig write, audit log, hub; the envelope's decision."""
+    async def _decide(self, proposal: Proposal, now: float, actor: str, received_wall_s: float | None,
+                      applied_to_policy: bool = False) -> Decision:
+        """Envelope, rig write, audit log, hub; the envelope's decision. The policy hears what
+        the rig runs (accepted: its own proposal went through)."""
         decision = self.envelope.check(proposal.command, now, self._latest.stamped)
         self.proposals += 1
         rig_error = ""
         if decision.accepted:
             cmd = decision.command
             try:
-                await self.rig.write_set_point(cmd.wob_n, cmd.rotary_speed_rad_s)
+                await self._rig(self.rig.write_set_point(cmd.wob_n, cmd.rotary_speed_rad_s))
             except Exception as exc:
                 rig_error = f"the rig refused the write: {type(exc).__name__}: {exc}"
             else:
@@ -477,6 +568,8 @@ class Twin:
                             f"the rig holds {decision.command.wob_n / 1e3:.1f} kN, "
                             f"{decision.command.rotary_speed_rad_s:.2f} rad/s: {'; '.join(reasons)}", 1.0,
                             ("a held set point may itself be outside a limit; the driller may need to act",))
+        if self.controller is not None and self.engaged and not self.manual:
+            await self._ask(self.controller.applied, decision.command, ok and applied_to_policy)
         if decision.hold or rig_error:
             await self._halt(reasons)
         return decision
@@ -497,24 +590,26 @@ class Twin:
         """Nothing more is written from now on; False if the twin was not engaged."""
         if not self.engaged:
             return False
-        self.engaged = False
+        who = "manual driving ended" if self.manual else "auto-driller disengaged"
+        self.engaged = self.manual = False
         reason = "; ".join(reasons)
-        self.advise(severity, code, f"auto-driller disengaged, the rig holds its set point: {reason}", 1.0)
+        self.advise(severity, code, f"{who}, the rig holds its set point: {reason}", 1.0)
         self._publish_controller(reason)
         return True
 
     async def _tell_rig_to_hold(self) -> None:
         if self.rig is not None:
             try:
-                await self.rig.disengage()
+                await self._rig(self.rig.disengage())
             except Exception as exc:
                 log.error("telling the rig to hold failed (%r); its heartbeat watchdog will", exc)
 
     def _publish_controller(self, status: str) -> None:
         c = self.controller
         self.hub.publish_controller_state(self.well, ControllerState(
-            self.clock(), self.engaged, "advisory" if c is None else c.mode,
-            None if c is None else c.solve_time_s, 0, status))
+            self.clock(), self.engaged, "advisory" if c is None else c.name,
+            None if c is None else c.solve_time_s, 0 if c is None else c.fallbacks, status,
+            None if c is None else c.plan))
 
     # --- actions (the dashboard, the CLI) ---------------------------------------------------
     def _refusal(self, reason: str) -> Decision:
@@ -529,34 +624,60 @@ class Twin:
         return Decision(False, last, (reason,), Status.REFUSED)
 
     async def engage(self, user: str) -> Decision:
-        """Arm the envelope at the rig's current set point and hand remote control to the twin."""
+        """Arm the envelope at the rig's current set point and hand remote control to the twin's
+        auto-driller (from manual driving too)."""
         if self.rig is None or self.controller is None:
             return self._refusal("advisory mode: no rig connection or no controller to engage")
+        return await self._arm(user, manual=False)
+
+    async def take_manual(self, user: str) -> Decision:
+        """The driller drives from the dashboard: the auto-driller stops proposing; the twin writes
+        only the driller's set points (`propose_setpoints`), through the envelope, audited."""
+        if self.rig is None:
+            return self._refusal("advisory mode: no rig connection to drive")
+        if self.engaged:
+            self.manual = True
+            self.envelope.expect_proposals(self.clock(), False)
+            self.advise("info", "MANUAL_DRIVING", f"{user} drives by hand; the auto-driller is off", 1.0)
+            self._publish_controller("manual")
+            return Decision(True, self.envelope.last_safe, (), Status.ACCEPTED)
+        return await self._arm(user, manual=True)
+
+    async def _arm(self, user: str, manual: bool) -> Decision:
         latest, now = self._latest, self.clock()
         if latest is None:
             return self._refusal("no data from the rig yet")
         missing = [k for k in NEEDED if k not in latest.frame.values]
         if missing:
             return self._refusal(f"the latest frame lacks {', '.join(missing)}, which the envelope needs")
-        status = await self.rig.status()
+        status = await self._rig(self.rig.status())
         command = Command(status.target_wob_n, status.target_rotary_speed_rad_s)
-        if self.envelope is None:
+        if self.engaged:
+            command = self.envelope.last_safe
+        elif self.envelope is None:
             self.envelope = SafetyEnvelope(self.limits, command, now)
         else:
             self.envelope.rearm(now, command)
         decision = self.envelope.watch(now, latest.stamped)
         if decision.status != Status.HOLDING:
             return decision
-        await self.rig.engage()
-        self.engaged, self._last_control, self._written = True, None, command
-        self.advise("info", "AUTODRILLER_ENGAGED", f"auto-driller engaged by {user} at W = {command.wob_n / 1e3:.1f} kN, "
-                    f"Ω = {command.rotary_speed_rad_s:.2f} rad/s", 1.0)
-        self._publish_controller("engaged")
+        if not manual:
+            reading, _ = self._reading()
+            await self._ask(self.controller.start, now, reading, command)
+        if not self.engaged:
+            await self._rig(self.rig.engage())
+        self.engaged, self.manual, self._last_control, self._written = True, manual, None, command
+        self.envelope.expect_proposals(now, not manual)
+        who = "manual driving taken" if manual else "auto-driller engaged"
+        self.advise("info", "MANUAL_DRIVING" if manual else "AUTODRILLER_ENGAGED",
+                    f"{who} by {user} at W = {command.wob_n / 1e3:.1f} kN, "
+                    f"{command.rotary_speed_rad_s * 60 / (2 * math.pi):.0f} rpm", 1.0)
+        self._publish_controller("manual" if manual else "engaged")
         self.hub.publish_setpoints(self.well, now, command.wob_n, command.rotary_speed_rad_s, "rig")
         return Decision(True, command, (), Status.ACCEPTED)
 
     async def disengage(self, user: str) -> Decision:
-        """The driller takes over: nothing more is written until engage."""
+        """The driller takes over at the rig: nothing more is written until engage."""
         if self.envelope is None or not self.engaged:
             return self._refusal("the auto-driller is not engaged")
         decision = self.envelope.driller_override()
@@ -564,9 +685,10 @@ class Twin:
         return decision
 
     async def propose_setpoints(self, wob_n: float, omega_rad_s: float, user: str) -> Decision:
-        """A driller's set point (W [N], Ω [rad/s]), through the same envelope and audit log."""
+        """A driller's set point (W [N], Ω [rad/s]), through the same envelope and audit log
+        (while the twin commands the rig: auto-driller engaged or manual driving)."""
         if not self.engaged:
-            return self._refusal("the auto-driller is not engaged: set points go to the rig only while it is")
+            return self._refusal("the twin is not commanding the rig: take over (manual) or engage first")
         return await self._decide(Proposal(Command(wob_n, omega_rad_s), f"requested by {user}"), self.clock(),
                                   user, None)
 

@@ -45,7 +45,10 @@ from ..config import Scenario
 from ..io.channels import CHANNELS, Frame
 from ..physics.buckling import STANDARD_GRAVITY_M_S2
 from ..physics.hydraulics import BinghamMud, circulating_pressure
-from ..sim.rgd import RGDSimulator
+from ..sim.rgd import Layers, RGDSimulator
+from ..sim.rgd_kernel import P_CT as _P_CT
+from ..sim.rgd_kernel import P_L as _P_L
+from ..sim.rgd_kernel import P_MU as _P_MU
 from .string_friction import StringFriction
 
 # State layout of the RGD simulator (drilltwin.sim.rgd_kernel): U, V, Φ, ω, Z, θs.
@@ -73,10 +76,10 @@ def _require(name: str, value: float, ok: bool, valid: str) -> None:
 
 @dataclass(frozen=True)
 class RigSettings:
-    """What the scenario does not say about the rig [SI].
+    """What the scenario does not say about the rig [SI] (its limits and ramps are the
+    scenario's rig limits).
 
-    wob_ramp_n_s, rotary_ramp_rad_s2: how fast the rig moves its active set point towards a new
-    one [N/s, rad/s²]; flow_rate_m3_s: pump rate [m³/s]; nozzle_area_m2: total flow area of the
+    flow_rate_m3_s: pump rate [m³/s]; nozzle_area_m2: total flow area of the
     bit nozzles [m²]; stand_length_m, block_top_m: stand drilled between connections and block
     height at the start of a stand [m]; pit_volume_m3: active pit volume at the start [m³];
     noise: one standard deviation per channel [SI] (channels not named keep DEFAULT_NOISE);
@@ -85,8 +88,6 @@ class RigSettings:
     simulation's t = 0 [s] (frames are stamped epoch_s + simulated time).
     """
 
-    wob_ramp_n_s: float = 10e3
-    rotary_ramp_rad_s2: float = 0.5
     flow_rate_m3_s: float = 0.0315
     nozzle_area_m2: float = 5.0e-4
     stand_length_m: float = 28.0
@@ -98,8 +99,7 @@ class RigSettings:
     epoch_s: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("wob_ramp_n_s", "rotary_ramp_rad_s2", "flow_rate_m3_s", "nozzle_area_m2",
-                     "stand_length_m", "pit_volume_m3"):
+        for name in ("flow_rate_m3_s", "nozzle_area_m2", "stand_length_m", "pit_volume_m3"):
             value = getattr(self, name)
             _require(name, value, value > 0, "> 0")
         high = CHANNELS["block_position"].high
@@ -119,7 +119,7 @@ class VirtualRig:
     """A rig drilling the scenario's well with the RGD simulator, advanced in chunks.
 
     Set points go through the rig's own limits: the scenario's rig limits (hard), the operator's
-    high limits (`set_limit_high`, at most the hard ones) and the ramp rates of RigSettings.
+    high limits (`set_limit_high`, at most the hard ones) and the rig limits' ramps.
     Remote (auto-driller) set points are taken only while the auto-driller is engaged.
     """
 
@@ -142,9 +142,7 @@ class VirtualRig:
         hole = scenario.well.hole_size
         top = sections[-1]
         self._fill_area_m2 = math.pi / 4 * hole ** 2 - top.area_m2  # new hole not taken by steel
-        self.hydraulics = circulating_pressure(
-            BinghamMud(mud.density, mud.plastic_viscosity, mud.yield_point), settings.flow_rate_m3_s,
-            hole, sections, settings.nozzle_area_m2)
+        self.set_washout(0.0)   # the intact string: self.hydraulics
         self._rng = np.random.default_rng(settings.seed)
         self._noise = np.array([settings.noise.get(name, DEFAULT_NOISE[name]) for name in REPORTED])
         self.limit_high = {"wob": scenario.rig.max_wob, "rotary_speed": scenario.rig.max_rotary_speed,
@@ -158,6 +156,11 @@ class VirtualRig:
         self.influx_m3_s = 0.0
         self.auto_driller_enabled = False
         self.disengage_reason = "not engaged yet"
+        self.truth = {"on_bottom_s": 0.0, "stuck_s": 0.0, "drilled_m": 0.0, "bit_work_j": 0.0}
+        """The plant's own account (never sent to the twin) [s, m, J]: time with the bit on bottom,
+        time stuck (bit at rest, on bottom), hole drilled and the work done at the bit
+        (∫ WOB·ROP + TOB·ω dt), for scoring a run."""
+        self._observers: list = []
 
     # --- set points -------------------------------------------------------------------------
     @property
@@ -178,7 +181,7 @@ class VirtualRig:
     @property
     def ramp_rates(self) -> tuple[float, float]:
         """How fast the active set point follows the target: (WOB [N/s], speed [rad/s²])."""
-        return self.settings.wob_ramp_n_s, self.settings.rotary_ramp_rad_s2
+        return self.hard_limits.wob_ramp, self.hard_limits.rotary_ramp
 
     def set_point(self, wob_n: float | None = None, rotary_speed_rad_s: float | None = None, *,
                   remote: bool = False) -> None:
@@ -234,19 +237,95 @@ class VirtualRig:
         t0 = self._sim.t_s
         depth0 = self._bit_depth()
         ramps = [_ramp(a, b, r, t0) for a, b, r in zip(self._active, self._target, self.ramp_rates, strict=True)]
-        self._sim.run(dt_s, wob_n=ramps[0], omega_rad_s=ramps[1])
+        run = self._sim.run(dt_s, wob_n=ramps[0], omega_rad_s=ramps[1])
         elapsed = self._sim.t_s - t0
+        on_bottom = elapsed * (1.0 - run.off_bottom_fraction)
+        self.truth["on_bottom_s"] += on_bottom
+        self.truth["stuck_s"] += elapsed * run.stuck_fraction
+        bit_power = run.wob_n * run.rop_m_s + run.tob_nm * run.bit_speed_rad_s
+        self.truth["bit_work_j"] += float(np.sum(bit_power)) * self._sim.dt_s
         self._active = [float(ramp(np.array([self._sim.t_s]))[0]) for ramp in ramps]
         drilled = self._bit_depth() - depth0
+        self.truth["drilled_m"] += drilled
         self._rop = drilled / elapsed
         self.hole_depth_m = max(self.hole_depth_m, self._bit_depth())
         self.pit_volume_m3 += self.influx_m3_s * elapsed - self._fill_area_m2 * drilled
-        return self._frame()
+        frame = self._frame()
+        for observer in self._observers:
+            observer(self, frame)
+        return frame
 
     def start_influx(self, rate_m3_s: float) -> None:
         """A kick from now on: the formation gives rate_m3_s [m³/s] into the well (0 stops it)."""
         _require("rate_m3_s", rate_m3_s, rate_m3_s >= 0, ">= 0")
         self.influx_m3_s = rate_m3_s
+
+    # --- plant changes (training events) ---------------------------------------------------
+    def add_observer(self, observer) -> None:
+        """Call observer(rig, frame) after every `advance` (the frame it returns)."""
+        self._observers.append(observer)
+
+    def remove_observer(self, observer) -> None:
+        self._observers.remove(observer)
+
+    @property
+    def bit_rock(self) -> tuple[float, float]:
+        """The plant's bit-rock friction coefficient μ [-] and wear-flat length l [m] now."""
+        p = self._sim.params
+        return float(p[_P_MU]), float(p[_P_L])
+
+    def set_bit_rock(self, mu: float | None = None, wear_flat_m: float | None = None) -> None:
+        """Change the plant's bit-rock friction μ [-] (0..2) and/or wear flat l [m] (0..bit radius)
+        from now on (a worn or balled bit); the twin is not told."""
+        if mu is not None:
+            _require("mu", mu, 0.0 <= mu <= 2.0, "0 <= mu <= 2")
+            self._sim.params[_P_MU] = mu
+        if wear_flat_m is not None:
+            radius = self._sim.bit.radius_m
+            _require("wear_flat_m", wear_flat_m, 0.0 <= wear_flat_m <= radius, f"0 <= l <= {radius:.6g} m (bit radius)")
+            self._sim.params[_P_L] = wear_flat_m
+
+    @property
+    def torsional_damping_nms(self) -> float:
+        """The plant's torsional damping of the string C_t [N·m·s/rad] now."""
+        return float(self._sim.params[_P_CT])
+
+    def set_torsional_damping(self, c_nms: float) -> None:
+        """Change the string's torsional damping C_t [N·m·s/rad] (>= 0) from now on."""
+        _require("c_nms", c_nms, c_nms >= 0.0, ">= 0")
+        self._sim.params[_P_CT] = c_nms
+
+    def set_layer_rock(self, index: int, epsilon_pa: float, sigma_pa: float) -> None:
+        """The rock of formation layer `index` (of the scenario's layers) becomes (ε, σ) [Pa]."""
+        layers = self._sim.layers
+        n = layers.tops_m.size
+        if not (isinstance(index, int) and 0 <= index < n):
+            raise ValueError(f"index = {index!r}: valid range 0 <= index < {n} (the scenario's layers)")
+        _require("epsilon_pa", epsilon_pa, epsilon_pa > 0, "> 0")
+        _require("sigma_pa", sigma_pa, sigma_pa > 0, "> 0")
+        eps, sig = layers.epsilon_pa.copy(), layers.sigma_pa.copy()
+        eps[index], sig[index] = epsilon_pa, sigma_pa
+        self._sim.layers = Layers(layers.tops_m, eps, sig)
+
+    def set_washout(self, area_m2: float) -> None:
+        """A hole of flow area area_m2 [m²] in the string (0: none): it passes mud in parallel with
+        the bit nozzles (same discharge coefficient, so the areas add), the standpipe pressure
+        and the bit's share of the flow drop. The bore and annulus losses below the hole are
+        taken at the full flow (small beside the nozzles')."""
+        _require("area_m2", area_m2, area_m2 >= 0, ">= 0")
+        mud, s = self.scenario.well.mud, self.settings
+        self.washout_area_m2 = float(area_m2)
+        self.hydraulics = circulating_pressure(
+            BinghamMud(mud.density, mud.plastic_viscosity, mud.yield_point), s.flow_rate_m3_s,
+            self.scenario.well.hole_size, self.scenario.drill_string.sections_si(), s.nozzle_area_m2 + area_m2)
+
+    @property
+    def bit_hydraulic_power_w(self) -> float:
+        """Hydraulic power spent at the bit nozzles [W]: their pressure drop times the flow
+        through them (the flow less what a washout passes)."""
+        nozzles = self.settings.nozzle_area_m2
+        share = nozzles / (nozzles + self.washout_area_m2)
+        return self.hydraulics.bit_pa * self.settings.flow_rate_m3_s * share
 
     def _bit_depth(self) -> float:
         return self._start_depth + float(self._sim.y[_U])

@@ -51,7 +51,7 @@ import numpy as np
 from ..advisory import Context, KnowledgeBase, knowledge_base
 from ..config import Scenario
 from ..estimate.kick import KickDetectorSettings
-from ..io.channels import Channel, Frame
+from ..io.channels import WELL_OPS, Channel, Frame, produced_by
 from ..physics import power_law as pl
 from ..physics._checks import require_between, require_nonnegative, require_positive
 from ..physics.hydraulics import BinghamMud
@@ -68,23 +68,10 @@ from ._kick_stream import KickStream
 from ._pore_stream import PoreStream
 from ._solids_stream import SolidsStream
 
-PRODUCER = "drilltwin.twin.well_ops"
+PRODUCER = WELL_OPS
 
-WELL_OPS_TRACKS: dict[str, Channel] = {c.name: c for c in (
-    Channel("dc_exponent", "1", "corrected d-exponent (Jorden & Shirley; Rehm & McClendon)", 0.0, math.inf),
-    Channel("pore_density", "kg/m^3", "pore pressure as equivalent density (Eaton from dc)", 0.0, math.inf),
-    Channel("fracture_density", "kg/m^3", "fracture pressure as equivalent density (Eaton 1969)", 0.0, math.inf),
-    Channel("bottom_hole_pressure", "Pa", "bottom-hole pressure: hydrostatic + annular friction + choke",
-            0.0, math.inf),
-    Channel("ecd", "kg/m^3", "equivalent circulating density at the bit", 0.0, math.inf),
-    Channel("kick_score", "1", "kick detector vote at its latest evaluation (alarm at 2)", 0.0, math.inf),
-    Channel("drilled_solids_rate", "m^3/s", "drilled solids made by the bit", 0.0, math.inf),
-    Channel("dilution_rate", "m^3/s", "clean fluid that holds drilled solids at the target", 0.0, math.inf),
-    Channel("sce_efficiency", "1", "solids-control efficiency from the shaker discharge (hourly)", 0.0, math.inf),
-    Channel("trip_density", "kg/m^3", "surge/swab equivalent density, extreme over the open hole", 0.0, math.inf),
-    Channel("heave_height", "m", "significant heave 4σ of the rig's heave", 0.0, math.inf),
-)}
-"""The well-operations tracks, their SI units and valid ranges (for Store.define_channel)."""
+WELL_OPS_TRACKS: dict[str, Channel] = produced_by(PRODUCER)
+"""This module's tracks, as the registry (drilltwin.io.channels.TRACKS) declares them."""
 
 ALARM_TYPES = frozenset({"kick", "losses"})
 """Knowledge-base advisory types raised as alarms (the others as warnings)."""

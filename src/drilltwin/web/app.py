@@ -7,12 +7,16 @@ driller units).
 Routes:
   GET  /                       the dashboard page; /static/* its files; no external requests
   GET  /vendor/plotly.min.js   plotly's JavaScript bundled with the installed plotly package
+  GET  /api/tracks             the track registry: per track its SI unit, display unit and
+                               factor (display = SI × factor), description and range
   GET  /api/snapshot[?well=]   hub.snapshot(): track units, latest values, set points,
                                controller, advisories, stability map, audit events
   GET  /api/history?channels=wob,rop&seconds=600[&well=]    time-based rows (null: absent)
   GET  /api/depth_history?channels=wob,rop&metres=100[&well=] depth-based rows
   POST /api/login {username, password} → {token, user, ttl_s};  POST /api/logout
   POST /api/autodriller/engage | /api/autodriller/disengage  {well?}
+  POST /api/autodriller/manual {well?}   the driller drives by hand: auto-driller off, the
+                               twin writes only /api/setpoints (through the envelope)
   POST /api/setpoints {wob_n [N], omega_rad_s [rad/s], well?}  → the runtime's decision
   WS   /ws  client: {"type": "hello", "token"?, "well"?, "seconds"?, "metres"?, "tracks"?};
             server: {"type": "hello", user, well, snapshot, history, depth_history}, then
@@ -197,6 +201,10 @@ def create_app(hub: TwinHub, auth: Authenticator) -> FastAPI:
     app.mount("/static", StaticFiles(directory=STATIC), name="static")
 
     # --- reading -------------------------------------------------------------------------------
+    @app.get("/api/tracks")
+    def tracks(_: str | None = Depends(viewer("tracks"))) -> dict:
+        return {"tracks": {name: c.to_dict() for name, c in TRACKS.items()}}
+
     @app.get("/api/snapshot")
     def snapshot(well: str | None = None, _: str | None = Depends(viewer("snapshot"))) -> JSONResponse:
         try:
@@ -235,6 +243,10 @@ def create_app(hub: TwinHub, auth: Authenticator) -> FastAPI:
     @app.post("/api/autodriller/disengage")
     async def disengage(body: WellRequest | None = None, user: str = Depends(actor("disengage"))) -> dict:
         return await act((body or WellRequest()).well, lambda well: hub.disengage(well, user))
+
+    @app.post("/api/autodriller/manual")
+    async def manual(body: WellRequest | None = None, user: str = Depends(actor("manual"))) -> dict:
+        return await act((body or WellRequest()).well, lambda well: hub.manual(well, user))
 
     @app.post("/api/setpoints")
     async def setpoints(body: SetpointRequest, user: str = Depends(actor("setpoints"))) -> dict:

@@ -18,7 +18,7 @@
   };
   const session = {token: sessionStorage.getItem("drilltwin.token"), user: sessionStorage.getItem("drilltwin.user")};
   const data = {
-    tracks: {},            // track name → {unit, description} (SI), from the snapshot
+    tracks: {},            // track name → the registry's entry (GET /api/tracks): unit (SI), display_unit, ...
     time: newSeries(),     // time-based rows of ui.well
     depth: newSeries(),    // depth-based rows of ui.well
     latest: {},            // track name → {value, time_s}
@@ -26,24 +26,27 @@
     wells: new Set(),
   };
   const link = {ws: null, retry: 0, timer: null, lastReceipt: null, waitingForLogin: false};
-  const RENDER_MS = {time: 500, depth: 1000};
+  const RENDER_MS = {time: 500, depth: 1000, map: 1000};
   const dirty = {time: false, depth: false};
-  let lastDepthRender = 0;
+  let lastDepthRender = 0, lastMapRender = 0;
 
   // --- units -----------------------------------------------------------------------------------
+  // The registry's display unit of a track (display value = SI × factor); a force [N] in the
+  // unit chosen on the page (t or kN).
   function display(track) {
-    switch (track) {
-      case "wob": case "hook_load": case "wob_setpoint": return FORCE_UNITS[ui.forceUnit];
-      case "rotary_speed": case "bit_speed": case "rotary_speed_setpoint": return {factor: RPM_PER_RAD_S, unit: "rpm"};
-      case "surface_torque": return {factor: 1e-3, unit: "kN·m"};
-      case "rop": return {factor: 3600, unit: "m/h"};
-      case "standpipe_pressure": return {factor: 1e-5, unit: "bar"};
-      case "mse": case "hmse": case "epsilon": case "epsilon_low": case "epsilon_high": return {factor: 1e-6, unit: "MPa"};
-      case "msi": return {factor: 1e-6 / 3600, unit: "MPa·h/m"};   // Pa·s/m → MPa·h/m
-      case "flow_in": case "flow_out": return {factor: 60000, unit: "L/min"};
-      case "ecd": case "pore_density": case "fracture_density": case "trip_density": return {factor: 1e-3, unit: "sg"};
-      default: return {factor: 1, unit: (data.tracks[track] || {}).unit || ""};
-    }
+    const t = data.tracks[track];
+    if (!t) return {factor: 1, unit: ""};
+    return t.unit === "N" ? FORCE_UNITS[ui.forceUnit] : {factor: t.display_factor, unit: t.display_unit};
+  }
+  // The track registry (GET /api/tracks), read once before the websocket opens: false when it
+  // needs a log-in.
+  async function loadTracks() {
+    const headers = session.token ? {Authorization: `Bearer ${session.token}`} : {};
+    const response = await fetch("/api/tracks", {headers});
+    if (response.status === 401) return false;
+    if (!response.ok) throw new Error(`GET /api/tracks: HTTP ${response.status}`);
+    data.tracks = (await response.json()).tracks;
+    return true;
   }
   const scaled = (track, values) => { const f = display(track).factor; return values.map(v => (v === null ? null : v * f)); };
   function fmt(track, value) {
@@ -172,9 +175,10 @@
       traces.push({type: "scatter", mode: "lines", name: "linear boundary", line: {color: "#ffffff", dash: "dash"},
                    x: scaled("rotary_speed", entry.boundary.omega_c_rad_s), y: scaled("wob", entry.boundary.wob_n)});
     }
-    const op = entry.operating_point;
+    const now = data.latest.wob && data.latest.rotary_speed
+      ? {wob_n: data.latest.wob.value, omega_rad_s: data.latest.rotary_speed.value} : entry.operating_point;
     traces.push({type: "scatter", mode: "markers", name: "operating point", marker: {symbol: "x", size: 13, color: "#ffffff"},
-                 x: [op.omega_rad_s * RPM_PER_RAD_S], y: [op.wob_n * display("wob").factor]});
+                 x: [now.omega_rad_s * RPM_PER_RAD_S], y: [now.wob_n * display("wob").factor]});
     if (data.setpoint) {
       traces.push({type: "scatter", mode: "markers", name: "set point", marker: {symbol: "circle-open", size: 12, color: "#4fc3f7"},
                    x: [data.setpoint.omega_rad_s * RPM_PER_RAD_S], y: [data.setpoint.wob_n * display("wob").factor]});
@@ -209,9 +213,10 @@
   function renderAutodriller() {
     const c = data.controller;
     const badge = $("ad-engaged");
-    badge.dataset.engaged = c ? String(c.engaged) : "unknown";
-    badge.textContent = c ? (c.engaged ? "ENGAGED" : "DISENGAGED") : "no controller";
-    $("ad-mode").textContent = c ? `mode: ${c.mode}` : "";
+    const manual = Boolean(c && c.engaged && c.status === "manual");
+    badge.dataset.engaged = c ? (manual ? "manual" : String(c.engaged)) : "unknown";
+    badge.textContent = c ? (manual ? "MANUAL" : c.engaged ? "ENGAGED" : "DISENGAGED") : "no controller";
+    $("ad-mode").textContent = c ? c.mode : "–";
     $("ad-solve").textContent = c && c.solve_time_s !== null ? `${(c.solve_time_s * 1e3).toFixed(1)} ms` : "–";
     $("ad-fallbacks").textContent = c ? String(c.fallbacks) : "–";
     $("ad-status").textContent = c && c.status ? c.status : "–";
@@ -222,18 +227,61 @@
     $("sp-rpm").textContent = data.setpoint ? fmt("rotary_speed", data.setpoint.omega_rad_s) : "–";
     $("act-wob").textContent = fmt("wob", data.latest.wob ? data.latest.wob.value : null);
     $("act-rpm").textContent = fmt("rotary_speed", data.latest.rotary_speed ? data.latest.rotary_speed.value : null);
+    if (c !== plotted.controller || ui.forceUnit !== plotted.forceUnit) renderPlan(c);
+  }
+  // The policy's plan over its horizon: WOB and RPM against the time ahead of the plan's start.
+  const plotted = {controller: undefined, forceUnit: null};
+  function renderPlan(c) {
+    plotted.controller = c; plotted.forceUnit = ui.forceUnit;
+    const force = display("wob"), plan = c && c.plan;
+    const layout = {margin: {l: 44, r: 44, t: 6, b: 30}, paper_bgcolor: "#1a2129", plot_bgcolor: "#11161c",
+                    font: {color: "#dce3ea", size: 10}, showlegend: false,
+                    xaxis: {title: {text: "ahead [s]", standoff: 2}, gridcolor: "#2c3742", zeroline: false},
+                    yaxis: {title: {text: `WOB [${force.unit}]`}, gridcolor: "#2c3742", zeroline: false, color: "#4fc3f7",
+                            tickformat: ".4~g"},
+                    yaxis2: {title: {text: "RPM"}, overlaying: "y", side: "right", zeroline: false, color: "#81c784",
+                             tickformat: ".4~g"}};
+    if (!plan || !plan.t_s.length) {
+      layout.annotations = [{text: c ? `no plan: the ${c.mode} policy plans no horizon` : "no controller",
+                             showarrow: false, xref: "paper", yref: "paper", x: 0.5, y: 0.5}];
+      Plotly.react("ad-plan", [], layout, PLOT_CONFIG);
+      return;
+    }
+    const ahead = plan.t_s.map(t => t - plan.t_s[0]);
+    Plotly.react("ad-plan", [
+      {type: "scatter", mode: "lines", name: "planned WOB", x: ahead, y: scaled("wob", plan.wob_n), line: {color: "#4fc3f7", shape: "hv"},
+       hovertemplate: `%{x:.1f} s: %{y:.4g} ${force.unit}<extra></extra>`},
+      {type: "scatter", mode: "lines", name: "planned RPM", x: ahead, y: scaled("rotary_speed", plan.omega_rad_s), yaxis: "y2",
+       line: {color: "#81c784", shape: "hv"}, hovertemplate: "%{x:.1f} s: %{y:.0f} rpm<extra></extra>"},
+    ], layout, PLOT_CONFIG);
+  }
+  // An envelope's (or the runtime's) reason, SI in its text, in the page's units: "WOB 150000 N
+  // above 118100 N" reads "WOB 150 kN above 118.1 kN"; rates, torques, speeds and ROP likewise.
+  const NUMBER = "-?(?:inf|\\d+(?:\\.\\d+)?(?:e[+-]?\\d+)?)";
+  const sig4 = v => (Number.isFinite(v) ? String(Number(v.toPrecision(4))) : v > 0 ? "∞" : "−∞");
+  const SI_UNITS = [["N·m", "surface_torque", ""], ["N/s", "wob", "/s"], ["N", "wob", ""], ["rad/s²", "rotary_speed", "/s"],
+                    ["rad/s", "rotary_speed", ""], ["m/s", "rop", ""]];
+  const SI_TEXT = new RegExp(`(\\[${NUMBER}, ${NUMBER}\\]|${NUMBER}) (${SI_UNITS.map(u => u[0].replace("/", "\\/")).join("|")})(?![A-Za-z·/²])`, "g");
+  function inPageUnits(text) {
+    return text.replace(SI_TEXT, (match, numbers, unit) => {
+      const [, track, per] = SI_UNITS.find(u => u[0] === unit);
+      const d = display(track);
+      if (!d.unit) return match;           // the track registry is not loaded: keep SI
+      const shown = numbers.replace(new RegExp(NUMBER, "g"), v => sig4(Number(v.replace("inf", "Infinity")) * d.factor));
+      return `${shown} ${d.unit}${per}`;
+    });
   }
   const clock = s => new Date(s * 1000).toISOString().slice(11, 19);
   function renderAdvisories() {
     $("advisories").replaceChildren(...data.advisories.slice(-50).reverse().map(a => element("li", {"data-severity": a.severity},
       element("div", {class: "meta"}, `${clock(a.time_s)} · ${a.severity} · ${a.code} · certainty ${(a.certainty * 100).toFixed(0)} %`),
-      element("div", {}, a.message),
+      element("div", {}, inPageUnits(a.message)),
       ...(a.why.length ? [element("details", {}, element("summary", {}, "why"), element("ul", {}, ...a.why.map(w => element("li", {}, w))))] : []))));
   }
   function renderAudit() {
     $("audit").replaceChildren(...data.audit.slice(-30).reverse().map(e => element("li", {"data-accepted": String(e.accepted)},
       element("span", {class: "meta"}, `${clock(e.time_s)} ${e.user || "anonymous"} · ${e.action} · ${e.status}`),
-      e.reasons.length ? element("div", {}, e.reasons.join("; ")) : "")));
+      e.reasons.length ? element("div", {}, e.reasons.map(inPageUnits).join("; ")) : "")));
   }
   function renderWells() {
     const select = $("well");
@@ -251,6 +299,7 @@
     const now = Date.now();
     if (dirty.time) { dirty.time = false; renderTimeTracks(); renderReadouts(); renderAutodriller(); }
     if (dirty.depth && now - lastDepthRender >= RENDER_MS.depth) { dirty.depth = false; lastDepthRender = now; renderDepthTracks(); }
+    if (data.stabilityMap && now - lastMapRender >= RENDER_MS.map) { lastMapRender = now; renderStabilityMap(); }
   }
   function markDirty(depthToo) { dirty.time = true; if (depthToo) dirty.depth = true; }
 
@@ -260,7 +309,6 @@
     if (list.length > MAX_LIST) list.splice(0, list.length - MAX_LIST);
   }
   function takeSnapshot(snapshot) {
-    data.tracks = snapshot.tracks;
     data.audit = snapshot.audit;
     for (const name of Object.keys(snapshot.wells)) data.wells.add(name);
     const w = ui.well && snapshot.wells[ui.well];
@@ -329,10 +377,21 @@
   // --- connection --------------------------------------------------------------------------------
   function setConnection(state, text) { const el = $("conn"); el.dataset.state = state; el.textContent = text; }
   function showNotice(text) { $("notice").textContent = text; }
-  function connect() {
+  function waitForLogin() { link.waitingForLogin = true; setConnection("login", "log in to view"); }
+  function retryLater() {
+    const delay = Math.min(3000, 500 * 2 ** link.retry++);
+    setConnection("reconnecting", `reconnecting in ${(delay / 1000).toFixed(1)} s`);
+    link.timer = setTimeout(connect, delay);
+  }
+  async function connect() {
     clearTimeout(link.timer);
     link.waitingForLogin = false;
     setConnection("connecting", "connecting");
+    if (!Object.keys(data.tracks).length) {
+      let loaded;
+      try { loaded = await loadTracks(); } catch (error) { showNotice(String(error)); retryLater(); return; }
+      if (!loaded) { waitForLogin(); return; }
+    }
     const ws = new WebSocket(`${location.protocol === "https:" ? "wss" : "ws"}://${location.host}/ws`);
     link.ws = ws;
     ws.onopen = () => ws.send(JSON.stringify({type: "hello", token: session.token, well: ui.well, seconds: ui.windowS,
@@ -341,14 +400,8 @@
     ws.onclose = event => {
       if (link.ws !== ws) return;
       link.ws = null;
-      if (event.code === 4401) {
-        link.waitingForLogin = true;
-        setConnection("login", "log in to view");
-        return;
-      }
-      const delay = Math.min(3000, 500 * 2 ** link.retry++);
-      setConnection("reconnecting", `reconnecting in ${(delay / 1000).toFixed(1)} s`);
-      link.timer = setTimeout(connect, delay);
+      if (event.code === 4401) { waitForLogin(); return; }
+      retryLater();
     };
   }
   function resync(reason) {
@@ -382,7 +435,8 @@
     const response = await fetch(path, {method: "POST", headers, body: JSON.stringify(body)});
     return {response, payload: await response.json().catch(() => null)};
   }
-  async function act(label, path, body) {
+  // done(payload): whether the action did what was asked (a disengage answers "disengaged").
+  async function act(label, path, body, done = p => p.accepted) {
     showResult(`${label}: sent…`, "pending");
     let reply;
     try { reply = await post(path, Object.assign({well: ui.well}, body)); }
@@ -394,9 +448,13 @@
       return;
     }
     if (!response.ok) { showResult(`${label} failed (${response.status}): ${detailText(payload, response.status)}`, "error"); return; }
-    const reasons = payload.reasons.length ? `\n${payload.reasons.join("\n")}` : "";
-    showResult(`${label}: ${payload.accepted ? "accepted" : "refused"} (${payload.status})${reasons}`,
-               payload.accepted ? "accepted" : "refused");
+    const ok = done(payload), word = payload.accepted ? "accepted" : ok ? "done" : "refused";
+    const status = payload.status === word ? "" : ` (${payload.status})`;
+    const c = payload.command;
+    const command = `${ok ? "rig set point" : "the rig holds"} ${sig4(c.wob_n * display("wob").factor)} ${display("wob").unit}, ` +
+                    `${sig4(c.omega_rad_s * RPM_PER_RAD_S)} rpm`;
+    const reasons = payload.reasons.map(r => `\n${inPageUnits(r)}`).join("");
+    showResult(`${label}: ${word}${status}; ${command}${reasons}`, ok ? "accepted" : "refused");
   }
 
   $("login-form").addEventListener("submit", async event => {
@@ -415,7 +473,9 @@
     try { await post("/api/logout", {}); } finally { setSession(null, null); showResult("logged out", "none"); }
   });
   $("engage").addEventListener("click", () => act("Engage", "/api/autodriller/engage", {}));
-  $("disengage").addEventListener("click", () => act("Disengage", "/api/autodriller/disengage", {}));
+  $("disengage").addEventListener("click", () => act("Disengage", "/api/autodriller/disengage", {},
+                                                    p => p.status === "disengaged"));
+  $("manual").addEventListener("click", () => act("Take over", "/api/autodriller/manual", {}));
   $("setpoint-form").addEventListener("submit", event => {
     event.preventDefault();
     const wob = Number($("propose-wob").value), rpm = Number($("propose-rpm").value);

@@ -1,8 +1,7 @@
-"""The twin's auto-driller behind one small interface (`Controller`), and its default: the
-static set-point optimiser (drilltwin.control.setpoint) re-solved for the estimated rock.
-
-A controller is asked for a `Proposal` every control period: the command it wants now and
-why. It never talks to the rig; the runtime passes the proposal through the safety envelope.
+"""The static optimum for a live rig: the set-point optimiser (drilltwin.control.setpoint)
+re-solved for the estimated rock off the control path, behind the policy contract
+(drilltwin.control.policy). The live twin's "static" policy (offline runs, whose clock is the
+simulation's, use policies.AdvisoryPolicy, which solves in step with it).
 
 StaticController: the optimum of `optimize_setpoint` (least MSE by default, inside the rig
 limits, the founder point and the stability band) for the rock of the latest estimate. Because
@@ -19,9 +18,6 @@ the envelope's ramp limit does not refuse it.
 After each optimum the worker also classifies a small WOB × speed grid by simulation
 (drilltwin.sim.stability_map.classify_point) for the dashboard, with the optimiser's lower
 stable-speed edge Ω_c(W) as the boundary (`stability_map`).
-
-The NMPC (drilltwin.control.nmpc) is not offered here: its observer needs hook-load WOB,
-surface torque and block depth every 0.1 s of rig time, and a WITS0 feed brings a frame a second.
 """
 
 from __future__ import annotations
@@ -33,13 +29,13 @@ import logging
 import math
 import multiprocessing
 from dataclasses import dataclass
-from typing import Protocol
-
-from ..control.envelope import Command, EnvelopeLimits
 from ..estimate.ekf import Estimate
 from ..physics.bit_rock import BitRock
 from ..physics.drillstring import LumpedString
 from ..sim.rgd_model import RGDOptions
+from .envelope import Command
+from .policy import BasePolicy, Proposal
+from .sensors import Reading
 
 log = logging.getLogger(__name__)
 
@@ -50,33 +46,6 @@ FOUNDER_SHARE = 0.8
 founder depth of cut (blades × RGDOptions.doc_cap_per_blade_m) is brought down to it [-]."""
 MAP_POINTS, MAP_DURATION_S = 7, 20.0
 """The dashboard's regime map: points per axis [-] and simulated time per point [s]."""
-
-
-@dataclass(frozen=True)
-class Proposal:
-    """A controller's wish: the command (WOB [N], surface rotary speed [rad/s]) and why."""
-
-    command: Command
-    reason: str
-
-
-class Controller(Protocol):
-    """What the runtime needs of an auto-driller. mode: "static" or "nmpc" (hub MODES);
-    status: a short word on the last step; solve_time_s: of the last solve [s] or None;
-    stability_map: the latest (StabilityMap, (W [N], Ω_c [rad/s]) boundary) for the dashboard,
-    or None."""
-
-    mode: str
-    status: str
-    solve_time_s: float | None
-    stability_map: tuple | None
-
-    def propose(self, now: float, current: Command, estimate: Estimate | None) -> Proposal:
-        """The command wanted at time now [s], given the last safe command and the latest
-        rock estimate (None before the first)."""
-
-    def close(self) -> None:
-        """Release what the controller holds (worker processes)."""
 
 
 @dataclass(frozen=True)
@@ -139,37 +108,38 @@ def _rock_bit(bit: BitRock, estimate: Estimate | None) -> BitRock:
                                wear_flat_m=estimate.wear_flat_m)
 
 
-class StaticController:
+class StaticController(BasePolicy):
     """The static optimiser as the auto-driller (see the module docstring).
 
     bit, string, options: the case's (the estimate replaces ε, σ, μ and l of `bit`); limits:
-    drilltwin.control.setpoint.SetpointLimits; envelope: the envelope's limits (ramp rates);
+    drilltwin.control.setpoint.SetpointLimits; ramp_rates: the rig's (WOB [N/s], speed [rad/s²]);
     objective, margin: of optimize_setpoint; resolve_rel: relative change of ε or σ·l that
     triggers a new optimisation [-]; executor: where optimisations run (default: one spawned
     worker process, shut down by close; a given one is the caller's to shut down)."""
 
-    mode = "static"
+    name = "static"
 
-    def __init__(self, bit: BitRock, string: LumpedString, limits, envelope: EnvelopeLimits, *,
+    def __init__(self, bit: BitRock, string: LumpedString, limits, ramp_rates: tuple[float, float], *,
                  objective: str = "mse", margin: float = 0.1, options: RGDOptions = RGDOptions(),
                  resolve_rel: float = 0.1, executor: concurrent.futures.Executor | None = None):
         if not (math.isfinite(resolve_rel) and resolve_rel > 0):
             raise ValueError(f"resolve_rel = {resolve_rel!r}: valid range > 0")
+        super().__init__()
         self.bit, self.string, self.limits, self.options = bit, string, limits, options
         self.objective, self.margin, self.resolve_rel = objective, margin, resolve_rel
-        self.rates = (RAMP_SHARE * envelope.wob_ramp_n_s, RAMP_SHARE * envelope.rotary_ramp_rad_s2)
+        self.rates = (RAMP_SHARE * ramp_rates[0], RAMP_SHARE * ramp_rates[1])
         self._own_executor = executor is None
         self.executor = executor or concurrent.futures.ProcessPoolExecutor(
             max_workers=1, mp_context=multiprocessing.get_context("spawn"))
         self.optimum: Optimum | None = None
         self.optimisations = 0
         self.status = "starting"
-        self.solve_time_s: float | None = None
-        self.stability_map: tuple | None = None
+        self._current: Command | None = None
         self._map_job: concurrent.futures.Future | None = None
         self._job: concurrent.futures.Future | None = None
         self._job_rock: tuple[float, float] | None = None
-        self._last_time: float | None = None
+        self._last_time: float | None = None      # of the last accepted proposal [s]
+        self._proposed_at: float | None = None
         self._submit(bit)
 
     def _submit(self, bit: BitRock) -> None:
@@ -221,12 +191,30 @@ class StaticController:
         return any(abs(math.log(new / old)) > math.log1p(self.resolve_rel)
                    for new, old in ((bit.epsilon_pa, ref[0]), (_contact_force(bit), ref[1])))
 
-    def propose(self, now: float, current: Command, estimate: Estimate | None) -> Proposal:
+    def start(self, now: float, reading: Reading, command: Command) -> None:
+        self._current, self._last_time, self._proposed_at = command, now, now
+
+    def applied(self, command: Command, accepted: bool) -> None:
+        """The rig runs `command`; the ramp counts from the last accepted proposal, so that after
+        refusals (e.g. a torque bound far below the held WOB) the next step may be larger, as the
+        envelope's own ramp allowance is."""
+        self._current = command
+        if accepted:
+            self._last_time = self._proposed_at
+
+    def report(self) -> dict:
+        return {"optimisations": self.optimisations, "status": self.status}
+
+    def propose(self, now: float, reading: Reading) -> Proposal:
+        """Toward the optimum for reading.estimate (None before the first) from the applied command."""
+        current, estimate = self._current, reading.estimate
+        if current is None:
+            raise RuntimeError("StaticController.propose before start")
         self._collect()
         if estimate is not None and self._job is None and self._moved(estimate):
             self._submit(_rock_bit(self.bit, estimate))
         dt = 0.0 if self._last_time is None else max(now - self._last_time, 0.0)
-        self._last_time = now
+        self._proposed_at = now
         target = self._target(current, estimate)
         if target is None:
             why = "optimum being computed" if self._job is not None else self.status

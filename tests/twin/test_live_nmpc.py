@@ -1,0 +1,41 @@
+"""The NMPC drives the live twin (issue 13): the virtual rig publishes its surface measurements
+as OPC UA subscriptions at 10 Hz of rig time, the twin steps the NMPC on each sample (in its
+worker thread) and writes the set points back through the envelope; a rig that offers only
+1 Hz gets the static optimum, with the reason."""
+
+import asyncio
+from pathlib import Path
+
+from drilltwin.config import load_scenario
+from drilltwin.live import DemoOptions, demo_twin
+
+DEMO = Path(__file__).resolve().parents[2] / "examples" / "demo_well.yaml"
+
+
+async def _engaged_run(options, wall_s: float):
+    sc = load_scenario(DEMO)
+    async with demo_twin(sc, options) as demo:
+        await demo.first_frames()
+        decision = await demo.engage("test")
+        assert decision.accepted, decision.reasons
+        await asyncio.sleep(wall_s)
+        return demo.summary()
+
+
+def test_the_nmpc_drills_the_virtual_rig_on_10_hz_samples(tmp_path):
+    s = asyncio.run(_engaged_run(DemoOptions(policy="nmpc", port=0, out=tmp_path), 20.0))
+    assert s["policy"] == "nmpc" and "10-Hz" in s["policy_note"]
+    engaged_rig_s = s["rig_time_s"]
+    # one proposal per 0.1 s of rig time while engaged (a loaded machine may merge a few samples)
+    assert s["proposals"] >= 0.7 * 10 * engaged_rig_s, s
+    assert s["solver"]["steps"] == s["proposals"] and s["refused"] == 0 and s["alarms"] == []
+    # the plant's own account: drilling, not stuck (issue 13: under 1 % of on-bottom time)
+    assert s["plant"]["drilled_m"] > 0 and s["plant"]["stuck_fraction_on_bottom"] < 0.01
+
+
+def test_a_1_hz_rig_gets_the_static_optimum_and_says_why(tmp_path):
+    s = asyncio.run(_engaged_run(DemoOptions(policy="nmpc", port=0, out=tmp_path, surface_rate_hz=1.0,
+                                             speedup=30.0), 3.0))
+    assert s["policy"] == "static"
+    assert "needs 10-Hz surface samples" in s["policy_note"] and "1 Hz" in s["policy_note"]
+    assert s["advisories"].get("POLICY") == 1
