@@ -12,18 +12,23 @@ from drilltwin.live import DemoOptions, demo_twin
 DEMO = Path(__file__).resolve().parents[2] / "examples" / "demo_well.yaml"
 
 
-async def _engaged_run(options, wall_s: float):
+async def _engaged_run(options, wall_s: float, map_within_s: float = 0.0):
+    """The demo engaged for wall_s; then up to map_within_s more for the dashboard's stability map."""
     sc = load_scenario(DEMO)
     async with demo_twin(sc, options) as demo:
         await demo.first_frames()
         decision = await demo.engage("test")
         assert decision.accepted, decision.reasons
         await asyncio.sleep(wall_s)
-        return demo.summary()
+        for _ in range(int(map_within_s / 0.1)):
+            if demo.twin.hub.snapshot(demo.well)["wells"][demo.well]["stability_map"] is not None:
+                break
+            await asyncio.sleep(0.1)
+        return demo.summary() | {"map": demo.twin.hub.snapshot(demo.well)["wells"][demo.well]["stability_map"]}
 
 
 def test_the_nmpc_drills_the_virtual_rig_on_10_hz_samples(tmp_path):
-    s = asyncio.run(_engaged_run(DemoOptions(policy="nmpc", port=0, out=tmp_path), 20.0))
+    s = asyncio.run(_engaged_run(DemoOptions(policy="nmpc", port=0, out=tmp_path), 20.0, map_within_s=60.0))
     assert s["policy"] == "nmpc" and "10-Hz" in s["policy_note"]
     engaged_rig_s = s["rig_time_s"]
     # one proposal per 0.1 s of rig time while engaged (a loaded machine may merge a few samples)
@@ -31,6 +36,8 @@ def test_the_nmpc_drills_the_virtual_rig_on_10_hz_samples(tmp_path):
     assert s["solver"]["steps"] == s["proposals"] and s["refused"] == 0 and s["alarms"] == []
     # the plant's own account: drilling, not stuck (issue 13: under 1 % of on-bottom time)
     assert s["plant"]["drilled_m"] > 0 and s["plant"]["stuck_fraction_on_bottom"] < 0.01
+    # the dashboard's stability map, with the operating point, from the NMPC's advice worker
+    assert s["map"] is not None and s["map"]["operating_point"] is not None
 
 
 def test_a_1_hz_rig_gets_the_static_optimum_and_says_why(tmp_path):
