@@ -44,6 +44,7 @@ from .nmpc import NMPC, Limits, NMPCOptions, Weights
 from .observer import EKF
 from .ocp_model import I_DEPTH, ControlModel, Rock
 from .policy import BasePolicy, Proposal, policy_factory, register
+from .static_optimum import DashboardMap
 from .sensors import Reading, RigSensors, SensorSpec, string_weight_in_mud_n
 from .setpoint import InfeasibleSetpoint, SetpointLimits, StabilityTable, optimize_setpoint, stability_table
 
@@ -251,7 +252,7 @@ class NMPCPolicy(BasePolicy):
         self.target_m = math.nan
         self.observer: EKF | None = None
         self.observer_resets = 0
-        self._map_job: concurrent.futures.Future | None = None
+        self._map = DashboardMap("NMPC")
 
     def _rock(self) -> Rock:
         return rock_estimate(self._advice.estimator, self._advice.wear)
@@ -305,7 +306,7 @@ class NMPCPolicy(BasePolicy):
         if self._advice.due(now):
             self.nmpc.safe_point = (self._advice.command.wob_n, self._advice.command.rotary_speed_rad_s)
             self._map_for_the_dashboard()
-        self._collect_map()
+        self.stability_map = self._map.poll()
         if q[I_DEPTH] > self.target_m - self.renew_m:
             self.target_m += self.stand_m
         plan = self.nmpc.step(q, self.target_m, self._rock())
@@ -315,29 +316,13 @@ class NMPCPolicy(BasePolicy):
                                            f"{self.target_m:.1f} m")
 
     def _map_for_the_dashboard(self) -> None:
-        """Live (the advice has a worker): a regime map of the estimated rock
-        (static_optimum.regime_map) for the dashboard's stability map, renewed with each advice."""
-        executor = self._advice.executor
-        if executor is None or self._map_job is not None:
+        """Live (the advice has a worker): a regime map of the estimated rock for the dashboard's
+        stability map, renewed with each advice."""
+        if self._advice.executor is None:
             return
-        from .static_optimum import regime_map
-
         a, rock = self._advice.advisor, self._rock()
         bit = replace(a.bit, epsilon_pa=rock.epsilon_pa, sigma_pa=rock.sigma_pa, mu=rock.mu)
-        try:
-            self._map_job = executor.submit(regime_map, bit, a.string, a.limits, a.options)
-        except (concurrent.futures.BrokenExecutor, RuntimeError) as exc:
-            log.warning("NMPC: no regime map for the dashboard: %s", exc)
-
-    def _collect_map(self) -> None:
-        job = self._map_job
-        if job is None or not job.done():
-            return
-        self._map_job = None
-        try:
-            self.stability_map = job.result()
-        except Exception as exc:  # the map is for the dashboard only: say so, drive on
-            log.warning("NMPC: no regime map for the dashboard: %s: %s", type(exc).__name__, exc)
+        self._map.submit(self._advice.executor, bit, a.string, a.limits, a.options)
 
     def applied(self, command: Command, accepted: bool) -> None:
         self._u = np.array([command.wob_n, command.rotary_speed_rad_s])

@@ -23,7 +23,6 @@ stable-speed edge Ω_c(W) as the boundary (`stability_map`).
 from __future__ import annotations
 
 import concurrent.futures
-import contextlib
 import dataclasses
 import logging
 import math
@@ -101,6 +100,34 @@ def regime_map(bit: BitRock, string: LumpedString, limits, options: RGDOptions, 
     return smap, (table.wob_n, table.omega_lo_rad_s)
 
 
+class DashboardMap:
+    """A regime map (`regime_map`) for the dashboard, computed in a worker: `submit` starts one
+    unless one is pending; `poll` takes a finished one and returns the latest (None before the
+    first). The map is for the dashboard only: a failure is logged and drilling goes on."""
+
+    def __init__(self, who: str):
+        self.who, self._job, self.latest = who, None, None
+
+    def submit(self, executor: concurrent.futures.Executor, bit: BitRock, string: LumpedString, limits,
+               options: RGDOptions) -> None:
+        if self._job is not None:
+            return
+        try:
+            self._job = executor.submit(regime_map, bit, string, limits, options)
+        except (concurrent.futures.BrokenExecutor, RuntimeError) as exc:
+            log.warning("%s: no regime map: %s", self.who, exc)
+
+    def poll(self) -> tuple | None:
+        job = self._job
+        if job is not None and job.done():
+            self._job = None
+            try:
+                self.latest = job.result()
+            except Exception as exc:
+                log.warning("%s: no regime map: %s: %s", self.who, type(exc).__name__, exc)
+        return self.latest
+
+
 def _rock_bit(bit: BitRock, estimate: Estimate | None) -> BitRock:
     if estimate is None:
         return bit
@@ -135,7 +162,7 @@ class StaticController(BasePolicy):
         self.optimisations = 0
         self.status = "starting"
         self._current: Command | None = None
-        self._map_job: concurrent.futures.Future | None = None
+        self._map = DashboardMap("static optimiser")
         self._job: concurrent.futures.Future | None = None
         self._job_rock: tuple[float, float] | None = None
         self._last_time: float | None = None      # of the last accepted proposal [s]
@@ -153,7 +180,7 @@ class StaticController(BasePolicy):
             log.error("static optimiser: %s", self.status)
 
     def _collect(self) -> None:
-        self._collect_map()
+        self.stability_map = self._map.poll()
         job = self._job
         if job is None or not job.done():
             return
@@ -168,20 +195,7 @@ class StaticController(BasePolicy):
         self.optimisations += 1
         self.solve_time_s = self.optimum.solve_time_s
         self.status = "ok"
-        if self._map_job is None:
-            with contextlib.suppress(concurrent.futures.BrokenExecutor, RuntimeError):
-                self._map_job = self.executor.submit(regime_map, self._job_bit, self.string, self.limits,
-                                                     self.options)
-
-    def _collect_map(self) -> None:
-        job = self._map_job
-        if job is None or not job.done():
-            return
-        self._map_job = None
-        try:
-            self.stability_map = job.result()
-        except Exception as exc:  # the map is for the dashboard only: say so, drive on
-            log.warning("static optimiser: no regime map: %s: %s", type(exc).__name__, exc)
+        self._map.submit(self.executor, self._job_bit, self.string, self.limits, self.options)
 
     def _moved(self, estimate: Estimate) -> bool:
         if estimate.jump:
