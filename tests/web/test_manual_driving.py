@@ -109,7 +109,8 @@ def test_a_driller_takes_over_and_drives_the_rig_from_the_page(browser, demo, lo
         page.fill("#password", demo.web_password)
         page.click("#login-button")
         page.wait_for_selector(f"#session-user:has-text('{demo.web_user}')")
-        wait_until(page, "document.querySelector('#ro-wob .value').textContent !== '–'")   # the rig streams
+        # the rig streams (the readouts are built once the page has the track registry)
+        wait_until(page, "(document.querySelector('#ro-wob .value')?.textContent ?? '–') !== '–'")
 
         page.click("#manual")
         text = outcome(page, "accepted")
@@ -136,7 +137,7 @@ def test_a_driller_takes_over_and_drives_the_rig_from_the_page(browser, demo, lo
         assert f"rig WOB limit: WOB 150 kN above {limit_kn} kN" in text, text
         assert "Decision(" not in text and " N " not in text and "rad/s" not in text, text
         assert rig_target(loop, demo) == (wob, omega)
-        wait_until(page, f"document.querySelector('#audit li').textContent.includes('above {limit_kn} kN')")
+        wait_until(page, f"(document.querySelector('#audit li')?.textContent ?? '').includes('above {limit_kn} kN')")
 
         page.evaluate(f"{RESULT}.dataset.outcome = 'none'")
         page.click("#disengage")
