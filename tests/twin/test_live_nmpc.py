@@ -46,3 +46,24 @@ def test_a_1_hz_rig_gets_the_static_optimum_and_says_why(tmp_path):
     assert s["policy"] == "static"
     assert "needs 10-Hz surface samples" in s["policy_note"] and "1 Hz" in s["policy_note"]
     assert s["advisories"].get("POLICY") == 1
+
+
+def test_a_sample_without_a_policy_input_skips_the_step_and_says_so(tmp_path):
+    """A dropped sensor value (a sample without surface torque) is no input for the NMPC: the
+    twin skips that control step and counts why, and drives on with the next full sample."""
+    sc = load_scenario(DEMO)
+
+    async def run():
+        async with demo_twin(sc, DemoOptions(policy="nmpc", port=0, out=tmp_path)) as demo:
+            await demo.first_frames()
+            assert (await demo.engage("test")).accepted
+            await asyncio.sleep(2.0)
+            before = demo.twin.proposals
+            t, values, _ = demo.twin._sample
+            demo.twin.sample(t + 1e-3, {k: v for k, v in values.items() if k != "surface_torque"})
+            await asyncio.sleep(2.0)
+            return before, demo.summary()
+
+    before, s = asyncio.run(run())
+    assert any("sample lacks" in reason for reason in s["skipped"]), s["skipped"]
+    assert s["proposals"] > before and s["refused"] == 0 and s["alarms"] == []

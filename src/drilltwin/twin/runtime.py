@@ -84,6 +84,8 @@ FLUSH_DEFER_LIMIT = 5
 """While engaged, a due flush waits for the next control step, but never past this many times
 flush_every frames."""
 
+POLICY_INPUTS = ("wob", "surface_torque", "rotary_speed")
+"""The channels a policy's reading cannot do without (a dropped sensor value skips the step)."""
 RIG_REQUEST_TIMEOUT_S = 5.0
 """Wall time after which a request to the rig counts as failed [s]."""
 
@@ -386,8 +388,9 @@ class Twin:
         """The policy is stepped on samples: it needs a rate, and samples come."""
         return self.controller is not None and self.controller.sample_rate_hz is not None and self._sample is not None
 
-    def _reading(self) -> tuple[Reading, float]:
-        """The policy's input now, and the wall time its data arrived: the latest high-rate sample
+    def _reading(self) -> tuple[Reading | None, float]:
+        """The policy's input now (None if the sample lacks a POLICY_INPUTS channel), and the wall
+        time its data arrived: the latest high-rate sample
         if the policy is stepped on samples, else the latest frame; surface torque less the
         string's friction (as for the estimator); ROP from the bit depth's change between
         samples (a frame's own ROP otherwise)."""
@@ -402,6 +405,9 @@ class Twin:
         else:
             t, v, wall, fresh = self._latest.frame.time_s, self._latest.frame.values, self._latest.wall_s, True
             rop = v.get("rop", 0.0)
+        if any(k not in v for k in POLICY_INPUTS):
+            self._track.skipped[f"control step: sample lacks one of {', '.join(POLICY_INPUTS)}"] += 1
+            return None, wall
         at_bit = self.tracks.at_the_bit(Frame(t, v)).values
         depth = v.get("bit_depth", v.get("hole_depth", math.nan))
         return Reading(t, v["wob"], v.get("hook_load", math.nan), at_bit["surface_torque"], v["rotary_speed"], rop,
@@ -504,6 +510,8 @@ class Twin:
                 continue
             self._last_control = now
             reading, wall = self._reading()
+            if reading is None:         # a sample without a channel the policy reads: no step on it
+                continue
             try:
                 proposal = await self._ask(self.controller.propose, now, reading)
             except Exception as exc:   # a failing policy must not leave the rig commanded by nobody
@@ -663,6 +671,9 @@ class Twin:
             return decision
         if not manual:
             reading, _ = self._reading()
+            if reading is None:
+                return self._refusal(f"the latest sample lacks one of {', '.join(POLICY_INPUTS)}, which the "
+                                     f"{self.controller.name} policy needs to start")
             await self._ask(self.controller.start, now, reading, command)
         if not self.engaged:
             await self._rig(self.rig.engage())
