@@ -59,8 +59,10 @@ def test_a_sample_without_a_policy_input_skips_the_step_and_says_so(tmp_path):
             assert (await demo.engage("test")).accepted
             await asyncio.sleep(2.0)
             before = demo.twin.proposals
-            t, values, _ = demo.twin._sample
-            demo.twin.sample(t + 1e-3, {k: v for k, v in values.items() if k != "surface_torque"})
+            for _ in range(5):   # stamped 0.5 s ahead, so the rig's next samples do not overwrite it at once
+                t, values, _ = demo.twin._sample
+                demo.twin.sample(t + 0.5, {k: v for k, v in values.items() if k != "surface_torque"})
+                await asyncio.sleep(0.4)
             await asyncio.sleep(2.0)
             return before, demo.summary()
 
