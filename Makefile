@@ -5,7 +5,7 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: demo simulate test bench stability-map clean
+.PHONY: demo simulate test bench bench-save stability-map clean
 
 $(BIN)/drilltwin: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -27,22 +27,17 @@ test: $(BIN)/drilltwin
 stability-map: $(BIN)/drilltwin
 	$(BIN)/drilltwin stability-map examples/thesis_8.5in.yaml --n-wob 40 --n-speed 40 --out out/stability_map
 
+BENCH_SAVE ?= 0
+BENCHMARKS := bench_rgd bench_map bench_wits0 bench_logs bench_store bench_hil_loop bench_kick bench_twin bench_nmpc autodriller bench_plan bench_rop bench_demo bench_stick_slip
+
+# make bench: every benchmark, results to out/bench/ (the committed benchmarks/results/ untouched);
+# make bench-save: the same, written to benchmarks/results/ (what the README quotes).
 bench: $(BIN)/drilltwin
 	$(BIN)/pip install --quiet -e ".[test,bench]"
-	$(BIN)/python benchmarks/bench_rgd.py
-	$(BIN)/python benchmarks/bench_map.py
-	$(BIN)/python benchmarks/bench_wits0.py
-	$(BIN)/python benchmarks/bench_logs.py
-	$(BIN)/python benchmarks/bench_store.py
-	$(BIN)/python benchmarks/bench_hil_loop.py
-	$(BIN)/python benchmarks/bench_kick.py
-	$(BIN)/python benchmarks/bench_twin.py
-	$(BIN)/python benchmarks/bench_nmpc.py
-	$(BIN)/python benchmarks/autodriller.py
-	$(BIN)/python benchmarks/bench_plan.py
-	$(BIN)/python benchmarks/bench_rop.py
-	$(BIN)/python benchmarks/bench_demo.py
-	$(BIN)/python benchmarks/bench_stick_slip.py
+	set -e; for b in $(BENCHMARKS); do BENCH_SAVE=$(BENCH_SAVE) $(BIN)/python benchmarks/$$b.py; done
+
+bench-save:
+	$(MAKE) bench BENCH_SAVE=1
 
 clean:
 	rm -rf $(VENV) out .pytest_cache

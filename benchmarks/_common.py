@@ -19,7 +19,6 @@ import time
 from pathlib import Path
 from typing import Any, Callable, Iterable, Sequence
 
-RESULTS_DIR = Path(__file__).resolve().parent / "results"
 REPO_ROOT = Path(__file__).resolve().parent.parent
 
 

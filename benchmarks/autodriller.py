@@ -1,8 +1,8 @@
 """The auto-driller's closed-loop benchmark: four drillers on the full RGD delay plant, through
 noisy rig sensors and the safety envelope, with ±20 % model mismatch.
 
-    .venv/bin/python benchmarks/autodriller.py              # full run (~1 h) -> results/autodriller.json
-    .venv/bin/python benchmarks/autodriller.py --quick      # smoke run -> results/autodriller_quick.json
+    .venv/bin/python benchmarks/autodriller.py              # full run (~1 h) -> out/bench/autodriller.json
+    .venv/bin/python benchmarks/autodriller.py --quick      # smoke run -> out/bench/autodriller_quick.json
     .venv/bin/python benchmarks/autodriller.py --only thesis --policies nmpc,fixed
 
 Cases:
@@ -52,7 +52,8 @@ from pathlib import Path
 from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import REPO_ROOT, RESULTS_DIR, machine_info, print_table, write_results  # noqa: E402
+from _common import REPO_ROOT, machine_info, print_table, write_results  # noqa: E402
+from _results import results_path  # noqa: E402
 
 from drilltwin.app import build_case  # noqa: E402
 from drilltwin.config import load_scenario  # noqa: E402
@@ -253,7 +254,7 @@ def main() -> None:
     payload = {"cases": results, "acceptance": acc, "nmpc_solve_times": solve_times(results),
                "peer_comparison": {"available": False, "reason": "not run yet"}}
     name = "autodriller_quick" if args.quick else "autodriller"
-    out = args.output or RESULTS_DIR / f"{name}.json"
+    out = args.output or results_path(f"{name}.json")
     config = {"mismatch": vars(MISMATCH), "start": vars(START), "seed": SEED, "plant_dt_s": DT_S,
               "perturbation": KICK, "quick": args.quick,
               "cases": {c: CASES[c] for c in results}, "policies": policies}

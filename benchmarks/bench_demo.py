@@ -14,7 +14,7 @@ Targets (issue 13): NMPC stuck < 1 % of on-bottom time, 0 envelope refusals, mea
 static optimum's, latency p99 < 100 ms, NMPC solve p99 <= 25 ms.
 
     .venv/bin/python benchmarks/bench_demo.py [--quick] [--runs 3] [--seconds 120] [--speedup 3]
-Writes benchmarks/results/demo.json (demo_quick.json with --quick).
+Writes out/bench/demo.json (demo_quick.json with --quick).
 """
 
 from __future__ import annotations
@@ -26,7 +26,8 @@ import tempfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import REPO_ROOT, RESULTS_DIR, machine_info, print_table, spread, write_results  # noqa: E402
+from _common import REPO_ROOT, machine_info, print_table, spread, write_results  # noqa: E402
+from _results import results_path  # noqa: E402
 
 from drilltwin.config import load_scenario  # noqa: E402
 from drilltwin.live import DemoOptions, demo_twin  # noqa: E402
@@ -90,7 +91,7 @@ def main() -> None:
         "solve_p99_at_most_25ms": nmpc["solve_p99_ms"]["median"] <= 25.0}
     config = {"well": str(WELL.relative_to(REPO_ROOT)), "runs": runs, "seconds": seconds, "speedup": args.speedup}
     name = "demo_quick.json" if args.quick else "demo.json"
-    write_results(RESULTS_DIR / name, machine, config, {"demo": summary})
+    write_results(results_path(name), machine, config, {"demo": summary})
 
     def f(d, scale=1.0, fmt="{:.1f}"):
         return "n/a" if d is None else fmt.format(d["median"] * scale)

@@ -1,7 +1,7 @@
 """Benchmark of the lab rig's simulation-driven (HIL) loop: rate, jitter and missed deadlines.
 
-    .venv/bin/python benchmarks/bench_hil_loop.py            # full run, ~2.5 min -> results/hil_loop.json
-    .venv/bin/python benchmarks/bench_hil_loop.py --quick    # 5-s runs -> results/hil_loop_quick.json
+    .venv/bin/python benchmarks/bench_hil_loop.py            # full run, ~2.5 min -> out/bench/hil_loop.json
+    .venv/bin/python benchmarks/bench_hil_loop.py --quick    # 5-s runs -> out/bench/hil_loop_quick.json
 
 Benchmarks (registered in BENCHMARKS, each returning a JSON-able dict):
   loop    the full loop (plant read, compiled model step, commands, plant write) against the
@@ -38,7 +38,8 @@ from typing import Any, Callable  # noqa: E402
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import RESULTS_DIR, machine_info, print_table, spread, write_results  # noqa: E402
+from _common import machine_info, print_table, spread, write_results  # noqa: E402
+from _results import results_path  # noqa: E402
 
 from drilltwin.lab.fsm import Event, StateMachine  # noqa: E402
 from drilltwin.lab.hil_loop import HILConfig, Setpoints, SimulationDriven, run_hil  # noqa: E402
@@ -180,12 +181,12 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="one 5-s run per rate, short peer loops")
     ap.add_argument("--only", choices=sorted(BENCHMARKS), action="append", help="run only these")
-    ap.add_argument("--output", type=Path, help="JSON path (default results/hil_loop[_quick].json)")
+    ap.add_argument("--output", type=Path, help="JSON path (default out/bench/hil_loop[_quick].json)")
     ap.add_argument("--report", action="store_true", help="print the tables of the existing JSON, run nothing")
     args = ap.parse_args(argv)
     cfg = argparse.Namespace(quick=args.quick, runs=1 if args.quick else 6, run_s=5.0 if args.quick else 10.0,
                              peer_loop_s=2.0 if args.quick else 10.0, repeats=3 if args.quick else 7)
-    path = args.output or RESULTS_DIR / ("hil_loop_quick.json" if args.quick else "hil_loop.json")
+    path = args.output or results_path("hil_loop_quick.json" if args.quick else "hil_loop.json")
     if args.report:
         report(json.loads(path.read_text())["benchmarks"])
         return

@@ -6,7 +6,7 @@ Timed per run: (a) `simulate_drilling(24 h)`, (b) `detect_kicks` compiled, (c) `
 with `_vote` and `_gated_mean` swapped for their plain-Python originals. Reported: medians of
 the runs, × real time (simulated seconds per wall second of (a) + (b)), and the ratio (c)/(b).
 The numba compile (first call) is done before timing and reported separately. Writes
-benchmarks/results/kick.json (kick_quick.json with --quick) and prints a table.
+out/bench/kick.json (kick_quick.json with --quick) and prints a table.
 
     .venv/bin/python benchmarks/bench_kick.py [--quick] [--runs 5]
 """
@@ -20,7 +20,8 @@ from pathlib import Path
 from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import RESULTS_DIR, machine_info, print_table, spread, timed, write_results  # noqa: E402
+from _common import machine_info, print_table, spread, timed, write_results  # noqa: E402
+from _results import results_path  # noqa: E402
 
 from drilltwin.estimate import kick  # noqa: E402
 from drilltwin.sim.kick_scenarios import DrillingPlan, simulate_drilling  # noqa: E402
@@ -73,7 +74,7 @@ def main() -> None:
     if cfg.quick:
         cfg.runs, cfg.hours = 2, 6.0
     out = bench(cfg)
-    path = RESULTS_DIR / ("kick_quick.json" if cfg.quick else "kick.json")
+    path = results_path("kick_quick.json" if cfg.quick else "kick.json")
     write_results(path, machine_info(("numpy", "scipy", "numba")), vars(cfg), {"kick_day": out})
     def row(label: str, key: str, f: str) -> list[str]:
         d = out[key]

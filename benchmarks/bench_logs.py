@@ -12,7 +12,7 @@ against a peer that parses the same file without mapping, unit conversion or row
   (imports and the pint registry included), peer a fresh interpreter running pandas.read_csv.
 
 Warm timings are in one process after one untimed call; drilltwin and the peer run
-interleaved, and every figure is a median with its runs. Writes benchmarks/results/logs.json.
+interleaved, and every figure is a median with its runs. Writes out/bench/logs.json.
 
     .venv/bin/python benchmarks/bench_logs.py [--quick] [--only NAME ...]
 """
@@ -33,7 +33,8 @@ from typing import Any
 import lasio
 import numpy as np
 import pandas as pd
-from _common import REPO_ROOT, RESULTS_DIR, machine_info, print_table, spread, timed, write_results
+from _common import REPO_ROOT, machine_info, print_table, spread, timed, write_results
+from _results import results_path
 
 from drilltwin.io.logs import read_csv, read_las
 from drilltwin.io.witsml import NAMESPACE, read_witsml
@@ -125,7 +126,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="3 runs each, results to logs_quick.json")
     parser.add_argument("--only", nargs="+", choices=list(BENCHMARKS), help="run these only")
-    parser.add_argument("--output", type=Path, help="JSON file (default benchmarks/results/logs[_quick].json)")
+    parser.add_argument("--output", type=Path, help="JSON file (default out/bench/logs[_quick].json)")
     args = parser.parse_args()
     runs = 3 if args.quick else 9
     results, rows = {}, []
@@ -138,7 +139,7 @@ def main() -> None:
         rows.append([name, f"{ours['wall_s']['median'] * 1e3:,.1f}", f"{ours['cpu_s']['median'] * 1e3:,.1f}",
                      f"{peer['wall_s']['median'] * 1e3:,.1f}", f"{peer['cpu_s']['median'] * 1e3:,.1f}",
                      f"{r['ratio_wall']:.2f}", f"{r['ratio_cpu']:.2f}", len(ours["wall_s"]["runs"])])
-    out = args.output or RESULTS_DIR / ("logs_quick.json" if args.quick else "logs.json")
+    out = args.output or results_path("logs_quick.json" if args.quick else "logs.json")
     write_results(out, machine_info(["numpy", "pandas", "pint", "lasio"]), {"runs": runs}, results)
     print_table("well-log readers: median over runs (drilltwin vs peer)",
                 ["benchmark", "drilltwin wall ms", "cpu ms", "peer wall ms", "cpu ms", "ratio wall", "ratio cpu",

@@ -2,7 +2,7 @@
 
 Measured in one run: the map on all local cores (the default) and, as the peer, the same map
 on one worker process; the ratio is the parallel speed-up. Target: under 60 s on 2 cores.
-Writes benchmarks/results/stability_map.json and prints a table.
+Writes out/bench/stability_map.json and prints a table.
 
     .venv/bin/python benchmarks/bench_map.py [--quick]
 """
@@ -15,9 +15,9 @@ import os
 import platform
 import statistics
 import time
-from pathlib import Path
 
 import numpy as np
+from _results import results_path
 
 from drilltwin.physics.bit_rock import BitRock
 from drilltwin.physics.drillstring import Lumping, Section, SectionKind, lump_string
@@ -61,8 +61,8 @@ def main() -> None:
         "serial_runs_s": serial, "serial_median_s": statistics.median(serial),
         "speed_up": statistics.median(serial) / statistics.median(parallel), "target_s": 60.0,
     }
-    out = Path(__file__).parent / "results" / "stability_map.json"
-    out.parent.mkdir(exist_ok=True)
+    out = results_path("stability_map.json")
+    out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=2))
     print(f"{'measurement':38s} {'median [s]':>10s} {'runs [s]':>30s}")
     print(f"{f'{n}x{n} map, {cores} worker processes':38s} {result['parallel_median_s']:10.2f} "

@@ -1,8 +1,8 @@
 """Benchmark of the NMPC auto-driller (drilltwin.control.nmpc) against do-mpc and plain
 CasADi+IPOPT on the same OCP.
 
-    .venv/bin/python benchmarks/bench_nmpc.py            # full run -> benchmarks/results/nmpc.json
-    .venv/bin/python benchmarks/bench_nmpc.py --quick    # smoke run -> benchmarks/results/nmpc_quick.json
+    .venv/bin/python benchmarks/bench_nmpc.py            # full run -> out/bench/nmpc.json
+    .venv/bin/python benchmarks/bench_nmpc.py --quick    # smoke run -> out/bench/nmpc_quick.json
     .venv/bin/python benchmarks/bench_nmpc.py --only replay
 
 Benchmarks (each a function registered in BENCHMARKS, returning a JSON-able dict):
@@ -54,7 +54,8 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import REPO_ROOT, RESULTS_DIR, machine_info, print_table, write_results
+from _common import REPO_ROOT, machine_info, print_table, write_results
+from _results import results_path
 
 from drilltwin.app import build_case
 from drilltwin.config import load_scenario
@@ -357,11 +358,11 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="short runs (smoke test of the code paths)")
     ap.add_argument("--only", choices=sorted(BENCHMARKS), action="append", help="run only these benchmarks")
-    ap.add_argument("--output", type=Path, help="JSON path (default results/nmpc.json, results/nmpc_quick.json with --quick)")
+    ap.add_argument("--output", type=Path, help="JSON path (default out/bench/nmpc.json, out/bench/nmpc_quick.json with --quick)")
     args = ap.parse_args(argv)
     logging.getLogger("drilltwin.control.nmpc").setLevel(logging.ERROR)  # fallbacks are counted in the JSON
     cfg = QUICK if args.quick else FULL
-    path = args.output or RESULTS_DIR / ("nmpc_quick.json" if args.quick else "nmpc.json")
+    path = args.output or results_path("nmpc_quick.json" if args.quick else "nmpc.json")
     machine = machine_info(["numpy", "casadi", "do-mpc", "numba"])
     results: dict[str, Any] = {}
     for name in args.only or list(BENCHMARKS):

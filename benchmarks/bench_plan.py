@@ -11,7 +11,7 @@ obtained (sum of the samples' CPU time / wall time) and the results' equality ac
 configurations are recorded. With Linux autogroup scheduling the CPU is shared between
 sessions, so when other sessions keep both cores busy a second worker of this session gets
 no more CPU: "cores obtained" shows whether the speed-up was limited by the code or by the
-machine. Writes benchmarks/results/plan.json and prints a table.
+machine. Writes out/bench/plan.json and prints a table.
 
     .venv/bin/python benchmarks/bench_plan.py [--quick] [--samples 200] [--repeats 3]
 """
@@ -26,7 +26,8 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import REPO_ROOT, RESULTS_DIR, machine_info, print_table, spread, write_results
+from _common import REPO_ROOT, machine_info, print_table, spread, write_results
+from _results import results_path
 
 from drilltwin.plan import load_plan, mc_case, monte_carlo, plan_section
 
@@ -92,7 +93,7 @@ def main() -> None:
         "p10_p50_p90_cost_per_m": [summary["cost_per_m"][q] for q in ("p10", "p50", "p90")],
     }
     name = "plan_quick" if args.quick else "plan"
-    out = RESULTS_DIR / f"{name}.json"
+    out = results_path(f"{name}.json")
     write_results(out, machine, {"samples": n, "repeats": reps, "seed": 1}, {"monte_carlo": bench})
     rows = [[f"{n} samples, 1 worker (peer, in process)", f"{statistics.median(walls[1]):.2f}",
              ", ".join(f"{w:.2f}" for w in walls[1])],

@@ -1,7 +1,7 @@
 """Benchmark of the RGD drilling simulator (thesis Eq. 3-21) against a peer DDE solver.
 
-    .venv/bin/python benchmarks/bench_rgd.py            # full run -> benchmarks/results/rgd.json
-    .venv/bin/python benchmarks/bench_rgd.py --quick    # smoke run -> benchmarks/results/rgd_quick.json
+    .venv/bin/python benchmarks/bench_rgd.py            # full run -> out/bench/rgd.json
+    .venv/bin/python benchmarks/bench_rgd.py --quick    # smoke run -> out/bench/rgd_quick.json
     .venv/bin/python benchmarks/bench_rgd.py --only peer
 
 Benchmarks (each a function registered in BENCHMARKS, returning a JSON-able dict):
@@ -44,8 +44,9 @@ from typing import Any, Callable
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import (RESULTS_DIR, fmt_pct, fmt_range, fmt_x, machine_info, print_table, spread,  # noqa: E402
+from _common import (fmt_pct, fmt_range, fmt_x, machine_info, print_table, spread,  # noqa: E402
                      throughput, timed, write_results)
+from _results import results_path  # noqa: E402
 
 from drilltwin.physics.bit_rock import BitRock  # noqa: E402
 from drilltwin.physics.drillstring import Lumping, Section, SectionKind, lump_string  # noqa: E402
@@ -762,10 +763,10 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="fewer repetitions and tolerances (smoke run)")
     ap.add_argument("--only", choices=sorted(BENCHMARKS), action="append", help="run only these benchmarks")
-    ap.add_argument("--output", type=Path, help="JSON path (default results/rgd.json, results/rgd_quick.json with --quick)")
+    ap.add_argument("--output", type=Path, help="JSON path (default out/bench/rgd.json, out/bench/rgd_quick.json with --quick)")
     args = ap.parse_args(argv)
     cfg = QUICK if args.quick else FULL
-    path = args.output or RESULTS_DIR / ("rgd_quick.json" if args.quick else "rgd.json")
+    path = args.output or results_path("rgd_quick.json" if args.quick else "rgd.json")
     machine = machine_info(("numpy", "numba", "jitcdde", "jitcxde_common", "symengine", "drilltwin"))
     config = {**asdict(cfg), "accepted_dt_s": ACCEPTED_DT_S, "fine_dt_s": FINE_DT_S,
               "threads": {k: os.environ.get(k) for k in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS")}}

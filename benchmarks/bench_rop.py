@@ -7,7 +7,7 @@ Reported per well and model: MAE [m/h] pooled over the predicted rows, share of 
 predictions, the forecaster's 90 % interval coverage, total fit time and its ratio to GBR's;
 GBR beside the paper's Code/Cont_heatmap.pdf figures; GBR fitted on the whole well but each test
 block (the hole below known too: a bound on what GBR can draw from these channels); and the
-acceptance check of issue 12: the ROPForecaster's MAE at least 15 % below GBR's on each well. Writes benchmarks/results/rop.json
+acceptance check of issue 12: the ROPForecaster's MAE at least 15 % below GBR's on each well. Writes out/bench/rop.json
 (rop_quick.json with --quick: the first 3 folds per well) and prints a table.
 
     .venv/bin/python benchmarks/bench_rop.py [--quick] [--data ../shared/data/volve-usrop]
@@ -24,7 +24,8 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import REPO_ROOT, RESULTS_DIR, machine_info, print_table, write_results  # noqa: E402
+from _common import REPO_ROOT, machine_info, print_table, write_results  # noqa: E402
+from _results import results_path  # noqa: E402
 
 from drilltwin.estimate import rop_protocols as rp  # noqa: E402
 
@@ -82,7 +83,7 @@ def main() -> None:
     if not all((cfg.data / f).is_file() for f in WELLS.values()):
         sys.exit(f"USROP files not found in {cfg.data}: {', '.join(WELLS.values())}")
     result = bench(cfg)
-    path = RESULTS_DIR / ("rop_quick.json" if cfg.quick else "rop.json")
+    path = results_path("rop_quick.json" if cfg.quick else "rop.json")
     write_results(path, machine_info(["scikit-learn", "numpy", "pandas", "scipy"]),
                   {"protocol": "continuous", "increment": rp.INCREMENT, "max_folds": cfg.folds,
                    "rows": "raw, forward-filled repeats included", "publication": rp.PUBLICATION},

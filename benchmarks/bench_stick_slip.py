@@ -1,7 +1,7 @@
 """The stick-slip suite (issue 13): top-drive controllers and the NMPC on the RGD plant with a
 lumped torsional chain and a top drive, over strings of 1-6 km, rocks and bit friction.
 
-    .venv/bin/python benchmarks/bench_stick_slip.py            # full run -> results/stick_slip.json
+    .venv/bin/python benchmarks/bench_stick_slip.py            # full run -> out/bench/stick_slip.json
     .venv/bin/python benchmarks/bench_stick_slip.py --quick    # a few short cases, nothing written
     .venv/bin/python benchmarks/bench_stick_slip.py --cases 20 --duration 60 --workers 2
 
@@ -47,7 +47,8 @@ from typing import Any
 import yaml
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import REPO_ROOT, RESULTS_DIR, machine_info, print_table, write_results  # noqa: E402
+from _common import REPO_ROOT, machine_info, print_table, write_results  # noqa: E402
+from _results import results_path  # noqa: E402
 
 from drilltwin.app import build_case  # noqa: E402
 from drilltwin.config import Scenario  # noqa: E402
@@ -59,7 +60,7 @@ from drilltwin.sim.rgd_chain import torsional_modes  # noqa: E402
 from drilltwin.sim.stability import critical_speed  # noqa: E402
 
 SCENARIO = REPO_ROOT / "examples" / "thesis_8.5in.yaml"
-RESULT = RESULTS_DIR / "stick_slip.json"
+RESULT = results_path("stick_slip.json")
 LENGTHS_M = (1000.0, 2000.0, 3000.0, 4500.0, 6000.0)
 ROCKS_MPA = ((120.0, 120.0), (170.0, 170.0), (240.0, 240.0), (170.0, 100.0))
 FRICTIONS = (0.3, 0.4, 0.6)

@@ -1,8 +1,8 @@
 """Benchmark of the time-series store: batched ingest rate in samples/s on SQLite and PostgreSQL,
 against a naive peer measured in the same run.
 
-    .venv/bin/python benchmarks/bench_store.py            # full run -> benchmarks/results/store.json
-    .venv/bin/python benchmarks/bench_store.py --quick    # smoke run -> benchmarks/results/store_quick.json
+    .venv/bin/python benchmarks/bench_store.py            # full run -> out/bench/store.json
+    .venv/bin/python benchmarks/bench_store.py --quick    # smoke run -> out/bench/store_quick.json
 
 Backends, both durable at commit:
   sqlite      a file on disk (same ext4 volume as the repository), WAL, synchronous=FULL
@@ -40,7 +40,8 @@ from typing import Any
 import psycopg
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import RESULTS_DIR, machine_info, print_table, spread, timed, write_results  # noqa: E402
+from _common import machine_info, print_table, spread, timed, write_results  # noqa: E402
+from _results import results_path  # noqa: E402
 
 from drilltwin.io._pg_server import PrivatePostgres, find_bindir  # noqa: E402
 from drilltwin.io.channels import CHANNELS, Frame  # noqa: E402
@@ -270,10 +271,10 @@ def report(results: dict[str, Any]) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="smaller runs; writes store_quick.json")
-    parser.add_argument("--output", type=Path, help="JSON path (default results/store[_quick].json)")
+    parser.add_argument("--output", type=Path, help="JSON path (default out/bench/store[_quick].json)")
     args = parser.parse_args()
     cfg = QUICK if args.quick else Config()
-    out = args.output or RESULTS_DIR / ("store_quick.json" if cfg.quick else "store.json")
+    out = args.output or results_path("store_quick.json" if cfg.quick else "store.json")
     bindir = find_bindir()
     if bindir is None:
         sys.exit("PostgreSQL server binaries not found (install Debian's 'postgresql'); see tests/io/conftest.py")

@@ -22,7 +22,7 @@ WOB and the RPM requests) − time.perf_counter() when Wits0Client.frames() yiel
 - scaling: N rigs at 1× (1 Hz each), N twins for `seconds`; p50/p99 over all writes of all
   twins, for N = 1, 2, 4, ... until p99 passes 1 s (or the largest N asked for).
 
-Writes benchmarks/results/twin.json (twin_quick.json with --quick) and prints tables.
+Writes out/bench/twin.json (twin_quick.json with --quick) and prints tables.
 
     .venv/bin/python benchmarks/bench_twin.py [--quick] [--runs 5] [--max-streams 32] [--only latency|scaling]
 """
@@ -44,7 +44,8 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
-from _common import RESULTS_DIR, machine_info, print_table, spread, write_results
+from _common import machine_info, print_table, spread, write_results
+from _results import results_path
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "thesis_layers.yaml"
 USER, PASSWORD = "twin", "bench-password-not-secret"
@@ -338,7 +339,7 @@ def main() -> None:
     only = args.only or ["latency", "scaling"]
     machine = machine_info(["asyncua", "numpy", "casadi"])
     results = asyncio.run(main_async(cfg, only))
-    path = args.output or RESULTS_DIR / ("twin_quick.json" if cfg.quick else "twin.json")
+    path = args.output or results_path("twin_quick.json" if cfg.quick else "twin.json")
     write_results(path, machine, asdict(cfg), results)
     report(results)
     print(f"wrote {path}")

@@ -12,7 +12,7 @@ C, ...), every run over the whole stream:
   frame strings (its API decodes one whole frame string); loguru sinks removed, so it does not
   print. It types each value (float/int/str) into a pydantic object, without unit conversion.
 
-Target: drilltwin >= 200,000 lines/s. Writes benchmarks/results/wits0.json (wits0_quick.json with
+Target: drilltwin >= 200,000 lines/s. Writes out/bench/wits0.json (wits0_quick.json with
 --quick) and prints a table.
 
     .venv/bin/python benchmarks/bench_wits0.py [--quick] [--runs 5] [--lines 1000000]
@@ -29,7 +29,8 @@ import statistics
 import sys
 from pathlib import Path
 
-from _common import RESULTS_DIR, machine_info, print_table, spread, timed, write_results
+from _common import machine_info, print_table, spread, timed, write_results
+from _results import results_path
 
 from drilltwin.io.wits0 import ParseReport, Wits0Decoder, parse_lines, read_capture_lines
 
@@ -87,7 +88,7 @@ def run_witskit(decoder, frame_texts: list[str]) -> tuple[int, int]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="1e5 lines, 3 runs -> results/wits0_quick.json")
+    parser.add_argument("--quick", action="store_true", help="1e5 lines, 3 runs -> out/bench/wits0_quick.json")
     parser.add_argument("--runs", type=int, default=None, help="interleaved runs (default 5, quick 3)")
     parser.add_argument("--lines", type=int, default=None, help="stream length (default 1e6, quick 1e5)")
     args = parser.parse_args()
@@ -145,7 +146,7 @@ def main() -> None:
         "meets_target": rates["parse_lines"]["median"] >= TARGET_LINES_S,
     }
     name = "wits0_quick" if args.quick else "wits0"
-    path = RESULTS_DIR / f"{name}.json"
+    path = results_path(f"{name}.json")
     write_results(path, machine, {"runs": runs, "lines": n_lines, "quick": args.quick}, {"parse": result})
 
     rows = [[label, f"{rates[key]['median']:,.0f}", f"{rates[key]['min']:,.0f}–{rates[key]['max']:,.0f}",

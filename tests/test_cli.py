@@ -43,10 +43,10 @@ def test_stability_map_json(tmp_path):
     assert len(data["regime"]) == 2 and (tmp_path / "stability_map.html").exists()
 
 
-def test_bare_number_on_the_command_line_is_si(tmp_path):
-    res = runner.invoke(app, ["simulate", "--wob", "150000", "--duration", "1", "--out", str(tmp_path), "--json"])
-    assert res.exit_code == 0, res.output
-    assert json.loads(res.stdout)["wob_n"] == 150e3
+def test_bare_number_on_the_command_line_is_refused(tmp_path):
+    """A bare number's unit would be a guess (issue 14: 120 taken as rad/s is 1146 rpm)."""
+    res = runner.invoke(app, ["simulate", "--wob", "150000", "--duration", "1 s", "--out", str(tmp_path), "--json"])
+    assert res.exit_code == 2 and "--wob = '150000': a bare number" in res.output, res.output
 
 
 def test_heave_reports_efficiencies_in_the_thesis_ranges(tmp_path):

@@ -31,6 +31,7 @@ from .config import Scenario
 from .control.envelope import EnvelopeLimits
 from .control.policies import Setup, make_policy
 from .control.policy import Policy, policy_names
+from .io.folders import output_folder
 
 log = logging.getLogger(__name__)
 
@@ -71,7 +72,10 @@ class DemoOptions:
     """policy: a registered policy name (None: watch and advise only); speedup: rig time per wall
     time (None: NMPC_SPEEDUP for a policy on samples, else STATIC_SPEEDUP); port: dashboard
     port (0: free); out: folder for the store and certificates; store_url: instead of
-    out/twin.db; surface_rate_hz: the virtual rig's OPC UA sample rate [Hz of rig time]."""
+    out/twin.db; surface_rate_hz: the virtual rig's OPC UA sample rate [Hz of rig time];
+    web_password: the dashboard user's (None: a random one, in DemoTwin.web_password);
+    anonymous_view: the dashboard shows the rig without a log-in (acting still needs one);
+    host_names: names besides 127.0.0.1 and localhost the dashboard answers to."""
 
     policy: str | None = "nmpc"
     speedup: float | None = None
@@ -79,6 +83,9 @@ class DemoOptions:
     out: Path = Path("out/demo")
     store_url: str | None = None
     surface_rate_hz: float = 10.0
+    web_password: str | None = None
+    anonymous_view: bool = False
+    host_names: tuple[str, ...] = ()
 
 
 class DemoTwin:
@@ -142,7 +149,7 @@ async def demo_twin(scenario: Scenario, options: DemoOptions = DemoOptions()):
     from .web.server import WebServer
 
     out = Path(options.out)
-    out.mkdir(parents=True, exist_ok=True)
+    output_folder(out)
     case = build_case(scenario)
     epoch = float(int(time.time()))
     rig_settings = RigSettings(epoch_s=epoch)
@@ -165,11 +172,12 @@ async def demo_twin(scenario: Scenario, options: DemoOptions = DemoOptions()):
                                           control_deadline_s=timing["control_deadline_s"], options=case.options)
     certs = make_certificates(out / "pki")
     ua_user, ua_password = "twin", secrets.token_urlsafe(16)
-    web_user, web_password = "driller", secrets.token_urlsafe(12)
+    web_user, web_password = "driller", options.web_password or secrets.token_urlsafe(12)
     store_url = options.store_url or f"sqlite:///{(out / 'twin.db').absolute()}"
-    hub = TwinHub()
-    web = WebServer(create_app(hub, Authenticator(AuthConfig(users={web_user: hash_password(web_password)}))),
-                    options.port)
+    clock = ScaledClock(speedup, epoch)   # the twin's and the hub's: audit and advisories on one clock, rig time
+    hub = TwinHub(clock=clock)
+    web_auth = AuthConfig(users={web_user: hash_password(web_password)}, anonymous_read=options.anonymous_view)
+    web = WebServer(create_app(hub, Authenticator(web_auth), options.host_names), options.port)
     store = open_store(store_url)
     side = RigSide(scenario, certs, {ua_user: ua_password}, side_settings, rig_settings)
     client = None
@@ -183,7 +191,7 @@ async def demo_twin(scenario: Scenario, options: DemoOptions = DemoOptions()):
         if policy is not None:
             policy, note = rate_checked(policy, setup, await client.surface_rate_hz())
         twin = Twin(scenario, store, hub, TwinSettings(well, control_period_s=timing["control_period_s"]),
-                    rig=client, controller=policy, limits=limits, clock=ScaledClock(speedup, epoch),
+                    rig=client, controller=policy, limits=limits, clock=clock,
                     derived=DerivedSettings(case.bit.radius_m * 2, rig_settings.nozzle_area_m2))
         client.on_link = twin.rig_link_changed
         if policy is not None and policy.sample_rate_hz:

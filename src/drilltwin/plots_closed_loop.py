@@ -1,7 +1,7 @@
 """Figures of closed-loop auto-driller runs (`sim.closed_loop.ClosedLoopResult`): set points, bit
 speed, ROP and MSE over time and over depth, and each run's path on the stability map.
 
-Display units on the axes (kN, rpm, m/h, MPa, t); SI everywhere else. ROP and MSE are the
+Display units on the axes (kN, rpm, m/h, MPa); SI everywhere else. ROP and MSE are the
 scoring windows' values (drilled depth over the window, energy at the bit per volume).
 """
 
@@ -10,15 +10,12 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Sequence
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from .control.setpoint import StabilityTable  # noqa: E402
-from .plots import RPM, TONNE_F  # noqa: E402
-from .sim.closed_loop import ClosedLoopResult  # noqa: E402
+from ._mpl import plt, save
+from .control.setpoint import StabilityTable
+from .plots import KN, RPM
+from .sim.closed_loop import ClosedLoopResult
 
 COLOURS = {"fixed": "#e53935", "best-fixed": "#1e88e5", "static": "#ffb300", "nmpc": "#2e7d32"}
 
@@ -40,7 +37,7 @@ def plot_time(runs: Sequence[ClosedLoopResult], path: Path, title: str) -> Path:
     for i, r in enumerate(runs):
         c, log, win = _colour(r.name, i), r.log, r.windows
         t_min = log["t_s"] / 60
-        ax[0].plot(t_min, log["wob_applied_n"] / 1e3, color=c, lw=1.2, label=r.name)
+        ax[0].plot(t_min, log["wob_applied_n"] * KN, color=c, lw=1.2, label=r.name)
         ax[1].plot(t_min, log["speed_applied_rad_s"] * RPM, color=c, lw=1.2, label=r.name)
         ax[2].plot(t_min, log["bit_speed_rad_s"] * RPM, color=c, lw=0.5, alpha=0.8, label=r.name)
         ax[3].step(win["t_end_s"] / 60, win["rop_m_s"] * 3600, where="pre", color=c, lw=1.2, label=r.name)
@@ -53,10 +50,7 @@ def plot_time(runs: Sequence[ClosedLoopResult], path: Path, title: str) -> Path:
     ax[4].set_ylim(0, _mse_view_mpa(runs))
     ax[-1].set_xlabel("time [min]")
     fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, path)
 
 
 def plot_depth(runs: Sequence[ClosedLoopResult], path: Path, title: str,
@@ -77,10 +71,7 @@ def plot_depth(runs: Sequence[ClosedLoopResult], path: Path, title: str,
     ax[0].invert_yaxis()
     ax[0].legend(loc="best", fontsize=8)
     fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, path)
 
 
 def plot_stability_path(runs: Sequence[ClosedLoopResult], bands: Sequence[tuple[str, StabilityTable]],
@@ -89,31 +80,29 @@ def plot_stability_path(runs: Sequence[ClosedLoopResult], bands: Sequence[tuple[
     Ω_lo(W)..Ω_hi(W) of each labelled table (e.g. one per layer)."""
     fig, ax = plt.subplots(figsize=(9, 6.5))
     styles = ("-", "--", ":", "-.")
+    speeds = [r.log["speed_applied_rad_s"] for r in runs] + [t.omega_lo_rad_s[t.omega_lo_rad_s < t.omega_hi_rad_s]
+                                                             for _, t in bands]
+    top_rpm = 1.1 * max([float(np.max(s)) for s in speeds if s.size] + [1.0]) * RPM
     for k, (label, table) in enumerate(bands):
-        wob_t = table.wob_n / TONNE_F
+        wob_kn = table.wob_n * KN
         ls = styles[k % len(styles)]
         for edge, kinds, colour, name in ((table.omega_lo_rad_s, table.kinds_lo, "k", "lower"),
                                           (table.omega_hi_rad_s, table.kinds_hi, "grey", "upper")):
             inside = np.array([kind not in ("none", "unstable") for kind in kinds])  # edges inside the scan
-            if inside.any():
-                ax.plot(np.where(inside, edge * RPM, np.nan), wob_t, color=colour, ls=ls, lw=1.5,
+            if np.any(inside & (edge * RPM <= top_rpm)):                           # and inside the view
+                ax.plot(np.where(inside, edge * RPM, np.nan), wob_kn, color=colour, ls=ls, lw=1.5,
                         label=f"{label}: {name} stability edge")
     for i, r in enumerate(runs):
         c, log = _colour(r.name, i), r.log
-        x, y = log["speed_applied_rad_s"] * RPM, log["wob_applied_n"] / TONNE_F
+        x, y = log["speed_applied_rad_s"] * RPM, log["wob_applied_n"] * KN
         ax.plot(x, y, color=c, lw=1.0, alpha=0.8, label=r.name)
         if x.size:
             ax.plot(x[0], y[0], "o", color=c, ms=6)
             ax.plot(x[-1], y[-1], "s", color=c, ms=7)
-    speeds = [r.log["speed_applied_rad_s"] for r in runs] + [t.omega_lo_rad_s[t.omega_lo_rad_s < t.omega_hi_rad_s]
-                                                             for _, t in bands]
-    ax.set_xlim(0, 1.1 * max([float(np.max(s)) for s in speeds if s.size] + [1.0]) * RPM)
+    ax.set_xlim(0, top_rpm)
     ax.set_xlabel("surface rotary speed [rpm] (o start, ■ end)")
-    ax.set_ylabel("surface WOB [t]")
+    ax.set_ylabel("surface WOB [kN]")
     ax.set_title(title)
     ax.legend(loc="best", fontsize=7, framealpha=0.9)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, path)

@@ -1,7 +1,9 @@
 """Units at the edge, SI inside: parse field-unit quantities to SI floats and back.
 
 A physical input is either a number, taken as already SI, or a string with a unit
-("6.5 in", "19.5 lbf/ft", "150 kN", "120 rpm", "10 ppg", "20 t"). pint does the
+("6.5 in", "19.5 lbf/ft", "150 kN", "120 rpm", "10 ppg", "20 t"). The text is read by a small
+grammar (a number, unit names, products, quotients and powers up to 3, at most
+MAX_QUANTITY_CHARS characters), never evaluated, so no input can hang; pint does the
 conversion; oilfield units it lacks are defined here (ppg = lb/US gal, gpm = US gal/min,
 sg = g/cm³; rpm = rev/min and tf = tonne-force come with pint).
 
@@ -25,7 +27,8 @@ from dataclasses import dataclass
 
 import pint
 
-__all__ = ["KINDS", "QuantityError", "UnitKind", "parse_quantity", "to_unit"]
+__all__ = ["KINDS", "MAX_POWER", "MAX_QUANTITY_CHARS", "QuantityError", "UnitKind", "convert", "parse_quantity",
+           "to_unit"]
 
 
 @dataclass(frozen=True)
@@ -68,19 +71,166 @@ class QuantityError(ValueError):
 
     def __init__(self, field: str, value: object, reason: str):
         self.field, self.value, self.reason = field, value, reason
-        super().__init__(f"{field} = {value!r}: {reason}")
+        super().__init__(f"{field} = {shown(value)}: {reason}")
 
 
-def _preprocess(text: str) -> str:
-    """Accept common oilfield spellings: lbf/100ft2, cm3 (cm**3), ft-lbf / kN.m / kN·m."""
-    text = re.sub(r"lbf\s*/\s*100\s*ft(?:\*\*2|\^2|2)", "(lbf/(100*ft**2))", text)
-    text = re.sub(r"(?<![\d.A-Za-z])([A-Za-z]+)([23])\b", r"\1**\2", text)
-    return re.sub(r"(?<=[A-Za-z])[-.·](?=[A-Za-z])", "*", text)
+MAX_QUANTITY_CHARS = 80
+"""Longest quantity or unit text read [characters] (the longest spelling in use has 15)."""
+MAX_POWER = 3
+"""Largest power of a unit ("m**3", "rad/s^2", "ft2"): a small integer, |n| <= MAX_POWER."""
+
+
+def shown(value: object, limit: int = MAX_QUANTITY_CHARS) -> str:
+    """repr of a value for a message, cut after `limit` characters (a 400-digit number, a long
+    string) with its length said."""
+    try:
+        text = repr(value)
+    except ValueError:                  # an integer beyond Python's digit limit for str()
+        return "<an integer of more than 4300 digits>"
+    return text if len(text) <= limit + 20 else f"{text[:limit]}... ({len(text)} characters)"
+
+
+_TOKENS = re.compile(r"""\s*(?:
+      (?P<number>(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)
+    | (?P<name>[^\W\d]+)(?P<suffix>[\d.]*)   # a unit name; "cm3", "ft2": a power written as a suffix
+    | (?P<op>\*\*|[-+*/^()])
+    )""", re.VERBOSE)
+_NAMED_NUMBERS = {"inf", "infinity", "nan"}
+
+
+class _Unreadable(ValueError):
+    """Text outside the quantity grammar; the message says where."""
+
+
+@dataclass(frozen=True)
+class _Value:
+    """A magnitude times a unit, as the grammar evaluates it."""
+
+    magnitude: float
+    units: pint.Unit
+
+
+class _Reader:
+    """Recursive descent over the grammar, tightest first:
+    atom = number | name | "(" expr ")";  power = atom [("**" | "^") [sign] integer];
+    group = power {power} (juxtaposed: "100ft2", "15 lbf" bind before "/");
+    expr = [sign] group {("*" | "/") group}.  No evaluation of user text: only unit look-ups,
+    products, quotients and powers up to MAX_POWER, so no input can hang."""
+
+    def __init__(self, ureg: pint.UnitRegistry, text: str):
+        if len(text) > MAX_QUANTITY_CHARS:
+            raise _Unreadable(f"longer than {MAX_QUANTITY_CHARS} characters")
+        # "ft-lbf", "kN.m", "kN·m": a product of two unit names
+        text = re.sub(r"(?<=[^\W\d])[-.·](?=[^\W\d])", "*", text)
+        self.ureg, self.tokens, pos, end = ureg, [], 0, len(text.rstrip())
+        while pos < end:
+            match = _TOKENS.match(text, pos)
+            if match is None or match.end() == pos:
+                raise _Unreadable(f"unexpected {text[pos:].strip()[:10]!r}")
+            pos = match.end()
+            if match["name"] and match["name"].lower() in _NAMED_NUMBERS and not match["suffix"]:
+                self.tokens.append(("number", match["name"]))
+            elif match["name"]:
+                self.tokens.append(("name", match["name"]))
+                if match["suffix"]:
+                    if match["suffix"] not in ("2", "3"):
+                        raise _Unreadable(f"unit name {match[0].strip()!r} ends in {match['suffix']!r} "
+                                          "(only a power 2 or 3 may follow a name)")
+                    self.tokens += [("op", "**"), ("number", match["suffix"])]
+            else:
+                kind = "number" if match["number"] else "op"
+                self.tokens.append((kind, match[kind]))
+        self.at = 0
+
+    def read(self) -> _Value:
+        value = self._expr()
+        if self.at < len(self.tokens):
+            raise _Unreadable(f"unexpected {self.tokens[self.at][1]!r}")
+        return value
+
+    def _peek(self) -> tuple[str, str] | None:
+        return self.tokens[self.at] if self.at < len(self.tokens) else None
+
+    def _take(self) -> tuple[str, str]:
+        token = self._peek()
+        if token is None:
+            raise _Unreadable("it ends too early")
+        self.at += 1
+        return token
+
+    def _expr(self) -> _Value:
+        sign = 1.0
+        if self._peek() in (("op", "-"), ("op", "+")):
+            sign = -1.0 if self._take()[1] == "-" else 1.0
+        value = self._group()
+        value = _Value(sign * value.magnitude, value.units)
+        while self._peek() in (("op", "*"), ("op", "/")):
+            op, right = self._take()[1], self._group()
+            if op == "*":
+                value = _Value(value.magnitude * right.magnitude, value.units * right.units)
+            elif right.magnitude == 0:
+                raise _Unreadable("a division by zero")
+            else:
+                value = _Value(value.magnitude / right.magnitude, value.units / right.units)
+        return value
+
+    def _group(self) -> _Value:
+        value = self._power()
+        while (token := self._peek()) is not None and (token[0] != "op" or token[1] == "("):
+            right = self._power()
+            value = _Value(value.magnitude * right.magnitude, value.units * right.units)
+        return value
+
+    def _power(self) -> _Value:
+        kind, text = self._take()
+        if kind == "number":
+            value = _Value(float(text), self.ureg.dimensionless)
+        elif kind == "name":
+            value = _Value(1.0, self.ureg.Unit(text))
+        elif text == "(":
+            value = self._expr()
+            if self._take() != ("op", ")"):
+                raise _Unreadable("a '(' is not closed")
+        else:
+            raise _Unreadable(f"unexpected {text!r}")
+        if self._peek() not in (("op", "**"), ("op", "^")):
+            return value
+        self._take()
+        if kind == "number":
+            raise _Unreadable("a power of a number; write 1e3 for a thousand")
+        sign = 1
+        if self._peek() == ("op", "-"):
+            self._take()
+            sign = -1
+        exp_kind, exp = self._take()
+        if exp_kind != "number" or not exp.isdigit() or int(exp) > MAX_POWER:
+            raise _Unreadable(f"power {exp!r} out of range; valid: an integer -{MAX_POWER} .. {MAX_POWER}")
+        n = sign * int(exp)
+        try:
+            magnitude = value.magnitude ** n
+        except OverflowError:
+            magnitude = math.inf
+        except ZeroDivisionError:
+            raise _Unreadable("a division by zero") from None
+        return _Value(magnitude, value.units ** n)
+
+
+def _read(text: str) -> _Value:
+    """text read by the grammar (_Reader); pint.UndefinedUnitError for an unknown unit name,
+    _Unreadable for anything else outside the grammar."""
+    ureg = _registry()
+    try:
+        return _Reader(ureg, text).read()
+    except (_Unreadable, pint.UndefinedUnitError):
+        raise
+    except (pint.PintError, AssertionError, AttributeError, KeyError, SyntaxError, TypeError, ValueError,
+            tokenize.TokenError) as exc:        # a name pint cannot take as a unit
+        raise _Unreadable(f"not a unit ({type(exc).__name__})") from None
 
 
 @functools.cache
 def _registry() -> pint.UnitRegistry:
-    ureg = pint.UnitRegistry(preprocessors=[_preprocess])
+    ureg = pint.UnitRegistry()
     ureg.define("ppg = pound / gallon")          # pint's gallon is the US liquid gallon
     ureg.define("gpm = gallon / minute")
     ureg.define("sg = gram / centimeter ** 3")   # specific gravity of a mud
@@ -92,10 +242,10 @@ def _convert(q: pint.Quantity, unit: str, weight: bool) -> float | None:
     (or mass-based) quantity is taken as its weight under g0 and the other way round."""
     ureg = _registry()
     g0 = ureg.Quantity(1, "standard_gravity")
-    for candidate in (q, q * g0, q / g0) if weight else (q,):
+    for scale in (None, g0, 1 / g0) if weight else (None,):
         try:
-            return float(candidate.to(unit).magnitude)
-        except pint.DimensionalityError:
+            return float((q if scale is None else q * scale).to(unit).magnitude)
+        except (pint.DimensionalityError, pint.OffsetUnitCalculusError):   # e.g. degC times g0
             continue
     return None
 
@@ -126,23 +276,31 @@ def parse_quantity(value: object, unit_kind: str, field: str) -> float:
     if isinstance(value, str):
         if "," in value:
             raise QuantityError(field, value, "use a decimal point, not a comma")
-        ureg = _registry()
         try:
-            q = ureg.Quantity(value)
+            read = _read(value)
         except pint.UndefinedUnitError as exc:
             raise QuantityError(field, value, f"unknown unit {exc.args[0]!r}; expected {expected}") from None
-        except (pint.PintError, AssertionError, ValueError, SyntaxError, TypeError, tokenize.TokenError):
-            raise QuantityError(field, value, f"cannot read it as a quantity; expected {expected}") from None
-        if not isinstance(q, pint.Quantity) or q.unitless:
-            raise QuantityError(field, value, f"no unit given; write a bare number for SI ({kind.si}) "
-                                              f"or add a unit: {expected}")
-        si = _convert(q, kind.si, kind.weight)
+        except _Unreadable as exc:
+            raise QuantityError(field, value, f"cannot read it as a quantity: {exc}; expected {expected}") from None
+        q = _registry().Quantity(read.magnitude, read.units)
+        try:
+            unitless = q.unitless
+            si = None if unitless else _convert(q, kind.si, kind.weight)
+            found = None if unitless or si is not None else _kind_of(q)
+        except (pint.PintError, ValueError):     # an offset unit (degC) in a product: "1e degC"
+            raise QuantityError(field, value, f"cannot convert it (a temperature scale in a product?); "
+                                              f"expected {expected}") from None
+        if unitless:
+            raise QuantityError(field, value, f"no unit given; add a unit: {expected} (a config file also "
+                                              f"takes a bare number, in SI: {kind.si})")
         if si is None:
-            found = _kind_of(q)
             what = found.label if found else f"of dimension {q.dimensionality}"
             raise QuantityError(field, value, f"this is {what}, expected {expected}")
     else:
-        si = float(value)
+        try:
+            si = float(value)
+        except OverflowError:
+            raise QuantityError(field, value, "too large a number") from None
     if not math.isfinite(si):
         raise QuantityError(field, value, f"not a finite number; expected {expected}")
     return si
@@ -156,15 +314,25 @@ def to_unit(value_si: float, unit: str, kind: str | None = None) -> float:
     e.g. to_unit(g_pa_m, "ppg", kind="pressure_gradient").
     """
     ureg = _registry()
-    target = ureg.Quantity(1, unit)
+    target = ureg.Quantity(1, _read(unit).units)
     found = KINDS[kind] if kind else _kind_of(target)
     if found is None:
         raise ValueError(f"unit = {unit!r}: no known physical kind has its dimension "
                          f"{target.dimensionality}")
-    value = _convert(ureg.Quantity(value_si, found.si), unit, found.weight)
+    value = _convert(ureg.Quantity(value_si, found.si), target.units, found.weight)
     if value is None:
         raise ValueError(f"unit = {unit!r}: not {found.label} unit ({found.examples})")
     return value
+
+
+def convert(value: float, unit: str, target: str) -> float:
+    """value [unit] expressed in target, e.g. convert(150, "kN", "klbf"); a mass stands for its
+    weight under g0 (convert(20, "t", "klbf")). ValueError if the dimensions differ."""
+    source, goal = _read(unit), _read(target)
+    out = _convert(_registry().Quantity(value * source.magnitude, source.units), goal.units, weight=True)
+    if out is None:
+        raise ValueError(f"unit = {unit!r}: cannot be expressed in {target!r}")
+    return out / goal.magnitude
 
 
 # Spellings pint lacks or misreads ("M" is molar, "F" farad, "S" siemens, "bbl" a 31.5-gal
@@ -192,12 +360,12 @@ _GAMMA_UNITS = {"GAPI", "API"}
 
 
 @functools.cache
-def _scaled_unit(ureg: pint.UnitRegistry, text: str) -> tuple[float, object]:
+def _scaled_unit(text: str) -> tuple[float, pint.Unit]:
     """A unit that may carry a factor, e.g. "10 kN" (the WITS kDaN): (factor, units)."""
-    q = ureg.parse_expression(text)
-    if not isinstance(q, pint.Quantity):
+    read = _read(text)
+    if _registry().Quantity(1, read.units).unitless:
         raise ValueError("a number, not a unit")
-    return float(q.magnitude), q.units
+    return read.magnitude, read.units
 
 
 def affine_conversion(unit: str, si_unit: str) -> tuple[float, float]:
@@ -214,7 +382,7 @@ def affine_conversion(unit: str, si_unit: str) -> tuple[float, float]:
     text = (_ANGULAR_ALIASES.get(key) if si_unit == "rad/s" else None) or _UNIT_ALIASES.get(key, unit.strip())
     ureg = _registry()
     try:
-        factor, units = _scaled_unit(ureg, text)
+        factor, units = _scaled_unit(text)
         at0, at1 = (_convert(ureg.Quantity(x * factor, units), si_unit, weight=si_unit == "N") for x in (0.0, 1.0))
     except (pint.PintError, AttributeError, AssertionError, SyntaxError, TypeError, ValueError,
             tokenize.TokenError):

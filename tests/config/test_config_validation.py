@@ -69,7 +69,7 @@ def test_wrong_dimension(data, tmp_path):
 def test_missing_field(data, tmp_path):
     del data["bit"]["blades"]
     message = refused(data, tmp_path, ("bit", "blades"), "Field required")
-    assert "bit.blades: required field is missing (Number of blades n [-], >= 1)" in message
+    assert "bit.blades: required field is missing (Number of blades n [-], an integer 1..20)" in message
 
 
 def test_layer_gap(data, tmp_path):

@@ -61,7 +61,7 @@ def test_hard_limit_refused_with_reason_and_last_safe_held(caplog):
         d = env.check(Command(400e3, 15.0), 1.0, frame(1.0))
     assert not d.accepted and d.status is Status.REFUSED and not d.hold
     assert d.command == Command(150e3, 15.0) == env.last_safe
-    assert any("rig WOB limit" in r and "400000 N" in r and "300000 N" in r for r in d.reasons)
+    assert any("rig WOB limit" in r and "WOB 400 kN above 300 kN" in r for r in d.reasons)
     assert "refused" in caplog.text and "rig WOB limit" in caplog.text
 
 
@@ -71,7 +71,7 @@ def test_ramp_limit_from_the_last_safe_command():
     env = envelope()
     assert env.check(Command(160e3, 15.5), 1.0, frame(1.0)).accepted
     d = env.check(Command(170.1e3, 15.5), 2.0, frame(2.0))
-    assert not d.accepted and any("WOB ramp" in r and "170100 N" in r and "170000 N" in r for r in d.reasons)
+    assert not d.accepted and any("WOB ramp" in r and "WOB 170.1 kN above 170 kN" in r for r in d.reasons)
     d = env.check(Command(160e3, 16.1), 2.0, frame(2.0))
     assert not d.accepted and any("rotary-speed ramp" in r for r in d.reasons)
 
@@ -118,7 +118,7 @@ def test_torque_limit_predicts_the_torque_of_a_wob_change():
     2 kN·m / 0.125 m = 16 kN, not more."""
     env = envelope(wob_ramp_n_s=1e9)
     d = env.check(Command(166.5e3, 15.0), 1.0, frame(1.0, torque=38e3))
-    assert not d.accepted and any("surface torque limit" in r and "166000 N" in r for r in d.reasons)
+    assert not d.accepted and any("surface torque limit" in r and "above 166 kN" in r for r in d.reasons)
     assert env.check(Command(165.5e3, 15.0), 1.0, frame(1.0, torque=38e3)).accepted
 
 
@@ -130,7 +130,7 @@ def test_torque_limit_reads_the_peak_of_a_stick_slip_swing():
     env = envelope(wob_ramp_n_s=1e9, data_deadline_s=10.0, control_deadline_s=10.0)
     env.watch(0.5, frame(0.5, torque=38e3))
     d = env.check(Command(166.5e3, 15.0), 2.5, frame(2.5, torque=20e3))
-    assert not d.accepted and any("peak 38000 N·m over 5 s" in r for r in d.reasons)
+    assert not d.accepted and any("peak 38 kN·m over 5 s" in r for r in d.reasons)
     assert env.check(Command(165.5e3, 15.0), 2.6, frame(2.6, torque=20e3)).accepted
     assert env.check(Command(175e3, 15.0), 6.0, frame(6.0, torque=20e3)).accepted
 
@@ -139,7 +139,7 @@ def test_hook_load_limit_refuses_taking_weight_off_the_bit():
     """HL = W_string − WOB: at HL 553 kN of a 600 kN limit, WOB may drop by 47 kN only."""
     env = envelope(max_hook_load_n=600e3, wob_ramp_n_s=1e9)
     d = env.check(Command(100e3, 15.0), 1.0, frame(1.0))
-    assert not d.accepted and any("hook-load limit" in r and "below 103000 N" in r for r in d.reasons)
+    assert not d.accepted and any("hook-load limit" in r and "below 103 kN" in r for r in d.reasons)
     assert env.check(Command(104e3, 15.0), 1.0, frame(1.0)).accepted
 
 

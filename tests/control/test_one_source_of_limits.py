@@ -126,7 +126,7 @@ def test_the_envelope_ramp_follows_the_rig(changed):
         decision = env.check(Command(160e3, 15.0), 1.0, _frame(1.0, 150e3, 15.0))
         assert decision.accepted is accepted
         if not accepted:
-            assert any("WOB ramp 8000 N/s" in r for r in decision.reasons), decision.reasons
+            assert any("WOB ramp 8 kN/s" in r for r in decision.reasons), decision.reasons
 
 
 def test_the_closed_loop_check_follows_the_rig(changed):

@@ -209,5 +209,5 @@ def test_autodrill_command_writes_plots_and_json(tmp_path):
     for name in ("time.png", "depth.png", "stability_path.png", "commands.csv", "summary.json"):
         assert (out / name).stat().st_size > 0
     bad = CliRunner().invoke(app, ["autodrill", str(EXAMPLES / "section_300m.yaml"), "--stand", "400 m",
-                                   "--out", str(out)])
+                                   "--start-depth", "2000 m", "--out", str(out)])   # 2000-2400 m: base 2300 m
     assert bad.exit_code == 2 and "leaves the formation" in bad.output

@@ -12,6 +12,7 @@ import time
 
 import pytest
 from asyncua import Client, ua
+from asyncua.crypto.security_policies import SecurityPolicyBasic256Sha256
 
 from drilltwin.control.envelope import Command, EnvelopeLimits, SafetyEnvelope, Status
 from drilltwin.io.opcua_rig import MEASUREMENTS, RigClient, RigServer, make_certificates
@@ -116,16 +117,31 @@ def test_dropped_values_are_absent_from_the_frame_never_zero(loop, writer, rig):
     assert all(value != 0.0 for value in frame.values.values())
 
 
-def test_sign_only_channel_can_write(loop, server, certs, rig):
-    async def session():
-        async with RigClient(server.endpoint, username=USER, password=PASSWORD, certificates=certs,
-                             mode="Sign") as signed:
-            await signed.set_limit_high("TorqueLimitHigh", 39e3)
-            applied = rig.limit_high["torque"]
-            await signed.set_limit_high("TorqueLimitHigh", 40e3)
-            return applied
-    assert loop.run(session()) == 39e3
-    assert rig.limit_high["torque"] == 40e3
+def test_a_sign_only_channel_is_not_offered(loop, server, certs):
+    """A Sign-only channel carries the password of a user-name token readable on the wire, so the
+    server offers none: a client that forces one (real asyncua, right certificates) cannot even
+    open the channel, and RigClient has no such mode."""
+    async def forced_sign():
+        client = Client(server.endpoint, timeout=3)
+        await client.set_security(SecurityPolicyBasic256Sha256, certificate=str(certs.client_cert),
+                                  private_key=str(certs.client_key), server_certificate=str(certs.server_cert),
+                                  mode=ua.MessageSecurityMode.Sign)
+        client.set_user(USER)
+        client.set_password(PASSWORD)
+        await client.connect()
+        await client.disconnect()
+    endpoints = loop.run(_endpoint_modes(server.endpoint))
+    assert ua.MessageSecurityMode.Sign not in endpoints and ua.MessageSecurityMode.SignAndEncrypt in endpoints
+    with pytest.raises((TimeoutError, ConnectionError, ua.UaError)):   # asyncua: no answer, a timeout
+        loop.run(forced_sign())
+    with pytest.raises(ValueError, match="mode = 'Sign'"):
+        RigClient(server.endpoint, username=USER, password=PASSWORD, certificates=certs, mode="Sign")
+
+
+async def _endpoint_modes(endpoint):
+    """The security modes a server's endpoints offer (a discovery request over a None channel)."""
+    client = Client(endpoint, timeout=3)
+    return {e.SecurityMode for e in await client.connect_and_get_server_endpoints()}
 
 
 def test_out_of_envelope_proposal_is_refused_logged_and_the_rig_unchanged(loop, writer, server, scenario, caplog):
@@ -135,7 +151,7 @@ def test_out_of_envelope_proposal_is_refused_logged_and_the_rig_unchanged(loop, 
                               Command(before.target_wob_n, before.target_rotary_speed_rad_s), now=time.time() - 1.0)
     _, decision = control_step(loop, writer, envelope, Command(400e3, before.target_rotary_speed_rad_s))
     assert decision.status is Status.REFUSED
-    assert any("rig WOB limit" in r and "400000 N" in r and "300000 N" in r for r in decision.reasons)
+    assert any("rig WOB limit" in r and "WOB 400 kN above 300 kN" in r for r in decision.reasons)
     assert "refused" in caplog.text
     after = loop.run(writer.status())
     assert after.target_wob_n == before.target_wob_n
@@ -193,11 +209,12 @@ def test_anonymous_session_reads_but_cannot_write(loop, server, certs, rig):
     assert "anonymous" in server.refusals[-1] and "WriteRequest" in server.refusals[-1]
 
 
-def test_unsigned_session_cannot_write_even_with_the_password(loop, server, rig, writer):
+def test_unsigned_session_reads_but_cannot_write(loop, server, rig, writer):
+    """Anonymous over None; a password is not even taken there (tests/io/test_opcua_tokens.py)."""
     engage(loop, writer)
 
     async def session():
-        async with RigClient(server.endpoint, username=USER, password=PASSWORD, mode="None") as unsigned:
+        async with RigClient(server.endpoint, mode="None") as unsigned:
             frame = await unsigned.read_frame()
             with pytest.raises(ua.uaerrors.BadUserAccessDenied):
                 await unsigned.write_set_point(wob_n=152e3)
@@ -205,7 +222,7 @@ def test_unsigned_session_cannot_write_even_with_the_password(loop, server, rig,
     target = rig.target
     assert "wob" in loop.run(session()).values
     assert rig.target == target
-    assert "unsigned (None)" in server.refusals[-1] and USER in server.refusals[-1]
+    assert "unsigned (None)" in server.refusals[-1] and "anonymous" in server.refusals[-1]
 
 
 def test_untrusted_client_certificate_is_refused(loop, server, certs, tmp_path):
@@ -218,7 +235,8 @@ def test_untrusted_client_certificate_is_refused(loop, server, certs, tmp_path):
 
 def test_unsigned_channel_not_offered_is_refused_everything(loop, rig, certs, monkeypatch):
     """Without allow_anonymous_read no None endpoint is offered; a client that ignores that and
-    opens a None channel anyway (sending its password in plain text) may do nothing at all."""
+    opens a None channel anyway (sending its password in plain text) is refused the login and
+    may do nothing at all."""
     srv = RigServer(rig, certs, {USER: PASSWORD}, update_period_s=PERIOD)
     monkeypatch.setattr(Client, "find_endpoint", staticmethod(lambda endpoints, mode, uri: next(
         e for e in endpoints if e.SecurityMode == ua.MessageSecurityMode.SignAndEncrypt)))
@@ -231,7 +249,8 @@ def test_unsigned_channel_not_offered_is_refused_everything(loop, rig, certs, mo
                 await client.send_hello()
                 await client.open_secure_channel()
                 await client.create_session()
-                await client.activate_session(username=USER, password=PASSWORD)
+                with pytest.raises(ua.uaerrors.BadIdentityTokenRejected):
+                    await client.activate_session(username=USER, password=PASSWORD)
                 idx = 2
                 with pytest.raises(ua.uaerrors.BadUserAccessDenied):
                     await client.get_node(ua.NodeId("SetPoints.DesiredWOB", idx)).read_value()

@@ -170,7 +170,8 @@ def test_client_stops_while_the_server_is_down():
         await until(lambda: client.failed_attempts >= 3)
         client.stop()
         assert await asyncio.wait_for(task, 5) is None
-        assert client.connections == 0 and client.gaps == []
+        assert client.connections == 0 and len(client.gaps) == 1          # down from the start: one gap
+        assert client.gaps[0].restored_at is None and client.gaps[0].reason.startswith("cannot connect (")
 
     run(scenario)
 

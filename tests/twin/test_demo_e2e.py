@@ -4,6 +4,7 @@ writes set points over OPC UA (Basic256Sha256, password user), the dashboard ans
 the command exits 0 with its JSON summary. Bounded: every wait has a timeout."""
 
 import json
+import os
 import re
 import subprocess
 import sys
@@ -13,23 +14,26 @@ import time
 import httpx
 import pytest
 
-from drilltwin.cli.twin import DEMO_WELL
+from drilltwin.cli.twin import DEMO_WELL, WEB_PASSWORD_ENV
 from drilltwin.config import load_scenario
 from drilltwin.io.store import open_store
 
 CLI = ("from drilltwin.cli.common import cli; import drilltwin.cli.twin; cli()",)
 DURATION_S = 4
 TIMEOUT_S = 90
+WEB_PASSWORD = "e2e dashboard password"
 
 
 @pytest.fixture(scope="module")
 def demo(tmp_path_factory):
-    """Run the demo; while it runs, GET / and /api/snapshot (once the auto-driller is engaged
-    and the regime map is published) from its dashboard."""
+    """Run the demo with the dashboard password from $DRILLTWIN_WEB_PASSWORD; while it runs, log
+    in and GET / and /api/snapshot (once the auto-driller is engaged and the regime map is
+    published) from its dashboard, and /api/snapshot without the token."""
     out = tmp_path_factory.mktemp("demo")
     cmd = [sys.executable, "-c", *CLI, "demo", "--duration", str(DURATION_S), "--policy", "static", "--speedup", "30", "--port", "0",
            "--out", str(out), "--json"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    env = os.environ | {WEB_PASSWORD_ENV: WEB_PASSWORD}
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
     stderr_lines, url = [], threading.Event()
     found = {}
 
@@ -48,6 +52,9 @@ def demo(tmp_path_factory):
         assert url.wait(TIMEOUT_S), "the demo printed no dashboard URL:\n" + "".join(stderr_lines)
         deadline = time.monotonic() + DURATION_S + 30
         with httpx.Client(base_url=found["url"], timeout=5.0) as client:
+            pages["anonymous"] = client.get("/api/snapshot")
+            token = client.post("/api/login", json={"username": "driller", "password": WEB_PASSWORD}).json()["token"]
+            client.headers["Authorization"] = f"Bearer {token}"
             while time.monotonic() < deadline:   # the dashboard starts before the rig has drilled anything
                 snap = client.get("/api/snapshot")
                 if snap.status_code == 200 and snap.json()["wells"]:
@@ -96,6 +103,9 @@ def test_set_points_were_written_over_opc_ua_and_the_rig_moved(demo):
 def test_the_dashboard_answered_while_the_demo_ran(demo):
     _, _, stderr, pages, _ = demo
     assert pages["index"].status_code == 200 and "<html" in pages["index"].text.lower()
+    assert pages["anonymous"].status_code == 401                  # reading needs the log-in
+    said = re.sub(r"[\s│]+", " ", stderr)                           # the table's cells, unwrapped
+    assert f"log in as driller / ${WEB_PASSWORD_ENV} to view and act" in said and WEB_PASSWORD not in stderr
     snap = pages.get("snapshot")
     assert snap is not None, stderr
     well = next(iter(snap["wells"].values()))

@@ -27,6 +27,21 @@ USER, PASSWORD = "driller", "correct horse battery staple"
 WELL = "A-1"
 
 
+class Clock:
+    """A settable clock [s] for the authenticator (token expiry, the log-in rate limit)."""
+
+    def __init__(self):
+        self.now = 0.0
+
+    def __call__(self):
+        return self.now
+
+
+@pytest.fixture
+def clock():
+    return Clock()
+
+
 @pytest.fixture(scope="session")
 def password_hash():
     """A scrypt hash at a test cost (n = 2¹⁰, 1/16 of the default), so that log-ins are quick."""

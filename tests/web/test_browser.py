@@ -54,8 +54,18 @@ def wait_until(page, expression: str, timeout_s: float = TIMEOUT_MS / 1000):
     return value
 
 
-def open_page(context, url):
-    """A page at url that records console errors and every request, once its websocket is live."""
+def log_in(page, user: str, password: str) -> None:
+    """Log in through the page's form, which it shows while reads are refused."""
+    wait_until(page, "document.getElementById('conn').dataset.state === 'login'")
+    page.fill("#username", user)
+    page.fill("#password", password)
+    page.click("#login-button")
+    page.wait_for_selector(f"#session-user:has-text('{user}')")
+
+
+def open_page(context, url, credentials=None):
+    """A page at url that records console errors and every request, once its websocket is live
+    (after logging in through the form with credentials, (user, password), if given)."""
     page = context.new_page()
     page.set_default_timeout(TIMEOUT_MS)
     page.errors, page.requests = [], []
@@ -64,15 +74,17 @@ def open_page(context, url):
     page.on("request", lambda r: page.requests.append(r.url))
     page.on("websocket", lambda ws: page.requests.append(ws.url))
     page.goto(url + "/")
+    if credentials:
+        log_in(page, *credentials)
     wait_until(page, "document.getElementById('conn').dataset.state === 'live'")
     return page
 
 
 @pytest.fixture
-def page(browser, live):
-    """A fresh page in its own context (no shared session storage)."""
+def page(browser, live, credentials):
+    """A fresh page in its own context (no shared session storage), logged in through the form."""
     context = browser.new_context()
-    yield open_page(context, live[0])
+    yield open_page(context, live[0], credentials)
     context.close()
 
 
@@ -103,21 +115,25 @@ def test_tracks_update_from_the_websocket(page):
     assert abs(page.evaluate("Date.now()") - last1) < 10_000
 
 
-def test_engage_without_login_is_refused(page, live):
-    url, runtime = live
-    page.click("#engage")
-    wait_until(page, "document.getElementById('action-result').dataset.outcome === 'refused'")
-    assert "401" in page.inner_text("#action-result") and "log in first" in page.inner_text("#action-result")
-    assert httpx.post(url + "/api/autodriller/engage", json={}, timeout=5.0).status_code == 401
-    assert runtime.calls == []
+def test_engage_without_login_is_refused(browser, hub, make_auth, serve, publish):
+    """Anonymous viewing opted in: the page shows the rig without a log-in; acting is refused."""
+    context = browser.new_context()
+    try:
+        with publish(hub, 20.0) as publisher, serve(create_app(hub, make_auth(anonymous_read=True))) as url:
+            page = open_page(context, url)
+            wait_until(page, LAST_TIME)
+            page.click("#engage")
+            wait_until(page, "document.getElementById('action-result').dataset.outcome === 'refused'")
+            assert "401" in page.inner_text("#action-result") and "log in first" in page.inner_text("#action-result")
+            assert httpx.post(url + "/api/autodriller/engage", json={}, timeout=5.0).status_code == 401
+            assert publisher.runtime.calls == []
+    finally:
+        context.close()
 
 
-def test_engage_after_logging_in_through_the_form(page, live, credentials):
+def test_engage_after_logging_in_through_the_form(page, live):
     runtime = live[1]
-    page.fill("#username", credentials[0])
-    page.fill("#password", credentials[1])
-    page.click("#login-button")
-    page.wait_for_selector("#session-user:has-text('driller')")
+    page.wait_for_selector("#session-user:has-text('driller')")     # logged in by the page fixture
     page.click("#engage")
     wait_until(page, "document.getElementById('action-result').dataset.outcome === 'accepted'")
     assert page.inner_text("#action-result").startswith("Engage: accepted")
@@ -126,13 +142,13 @@ def test_engage_after_logging_in_through_the_form(page, live, credentials):
     assert page.errors == []
 
 
-def test_page_shows_a_lost_connection_and_reconnects(browser, hub, make_auth, serve, publish):
+def test_page_shows_a_lost_connection_and_reconnects(browser, hub, make_auth, serve, publish, credentials):
     app = create_app(hub, make_auth())
     context = browser.new_context()
     try:
         with publish(hub, 20.0):
             with serve(app) as url:
-                page = open_page(context, url)
+                page = open_page(context, url, credentials)
             # the server is gone: the page says so and keeps trying
             wait_until(page, "document.getElementById('conn').dataset.state === 'reconnecting'")
             assert "reconnecting in" in page.inner_text("#conn")

@@ -17,7 +17,7 @@ import time
 
 import pytest
 from fastapi.testclient import TestClient
-from test_browser import TIMEOUT_MS, browser, wait_until  # noqa: F401  (browser: the fixture)
+from test_browser import TIMEOUT_MS, browser, log_in, wait_until  # noqa: F401  (browser: the fixture)
 
 from drilltwin.cli.twin import DEMO_WELL
 from drilltwin.config import load_scenario
@@ -47,14 +47,17 @@ def demo(loop, tmp_path):
         loop.run(context.__aexit__(None, None, None), 30.0)
 
 
-def open_dashboard(context, url):
-    """test_browser.open_page, with PAGE_LOAD_TIMEOUT_MS for the first load."""
+def open_dashboard(context, url, credentials):
+    """test_browser.open_page, with PAGE_LOAD_TIMEOUT_MS for the first load, logged in with
+    credentials (user, password)."""
     page = context.new_page()
     page.set_default_timeout(TIMEOUT_MS)
     page.errors = []
     page.on("console", lambda m: page.errors.append(m.text) if m.type == "error" else None)
     page.on("pageerror", lambda e: page.errors.append(str(e)))
     page.goto(url + "/", timeout=PAGE_LOAD_TIMEOUT_MS)
+    wait_until(page, "document.getElementById('conn').dataset.state === 'login'", PAGE_LOAD_TIMEOUT_MS / 1000)
+    log_in(page, *credentials)
     wait_until(page, "document.getElementById('conn').dataset.state === 'live'")
     return page
 
@@ -85,7 +88,7 @@ def test_the_manual_route_needs_a_log_in_and_returns_the_runtime_decision(hub, r
         return Decision(True, Command(150e3, 12.0), (), Status.ACCEPTED)
 
     hub.register_actions(runtime.well, dataclasses.replace(runtime.actions(), manual=manual))
-    client = TestClient(create_app(hub, make_auth()))
+    client = TestClient(create_app(hub, make_auth()), base_url="http://127.0.0.1")
     refused = client.post("/api/autodriller/manual", json={})
     assert refused.status_code == 401 and taken == []
     assert [a["status"] for a in hub.snapshot()["audit"] if a["action"] == "manual"] == ["unauthorized"]
@@ -102,13 +105,9 @@ def test_a_driller_takes_over_and_drives_the_rig_from_the_page(browser, demo, lo
     max_wob_n = demo.twin.limits.max_wob_n
     context = browser.new_context()
     try:
-        page = open_dashboard(context, demo.url)
+        page = open_dashboard(context, demo.url, (demo.web_user, demo.web_password))
         page.select_option("#force-unit", "kN")
         page.select_option("#window", "120")          # a short log: less for a loaded machine to draw
-        page.fill("#username", demo.web_user)
-        page.fill("#password", demo.web_password)
-        page.click("#login-button")
-        page.wait_for_selector(f"#session-user:has-text('{demo.web_user}')")
         # the rig streams (the readouts are built once the page has the track registry)
         wait_until(page, "(document.querySelector('#ro-wob .value')?.textContent ?? '–') !== '–'")
 
@@ -152,13 +151,13 @@ def test_a_driller_takes_over_and_drives_the_rig_from_the_page(browser, demo, lo
 
 
 def test_the_panel_plots_the_plan_and_the_map_the_operating_point_now(browser, hub, make_auth, serve,  # noqa: F811
-                                                                       publish, example_map):
+                                                                       publish, example_map, credentials):
     t0 = time.time()
     plan = ((t0, t0 + 0.1, t0 + 0.2), (150e3, 160e3, 170e3), (12.0, 13.0, 14.0))
     with publish(hub, 20.0) as publisher, serve(create_app(hub, make_auth())) as url:
         context = browser.new_context()
         try:
-            page = open_dashboard(context, url)
+            page = open_dashboard(context, url, credentials)
             page.select_option("#force-unit", "kN")
             hub.publish_controller_state(publisher.well, ControllerState(t0, True, "nmpc", 0.0123, 2, "ok", plan))
             # the map's own point is an old one: the page marks where the rig is now (12 rad/s)

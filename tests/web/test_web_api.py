@@ -18,25 +18,21 @@ from drilltwin.io.channels import TRACKS, Frame
 from drilltwin.web.app import PLOTLY_JS, PUSH_INTERVAL_S, STATIC, create_app
 from drilltwin.web.auth import AuthConfig, hash_password, verify_password
 
-
-class Clock:
-    def __init__(self):
-        self.now = 0.0
-
-    def __call__(self):
-        return self.now
-
-
-@pytest.fixture
-def clock():
-    return Clock()
+BASE = "http://127.0.0.1"
+"""The clients' base URL: the app serves only its configured Host names (loopback by default)."""
 
 
 @pytest.fixture
 def client(hub, runtime, make_auth, clock, drilling):
     for i in range(5):
         hub.publish_frame(runtime.well, *drilling(100.0 + i, i))
-    return TestClient(create_app(hub, make_auth(clock=clock, token_ttl_s=60.0)))
+    return TestClient(create_app(hub, make_auth(clock=clock, token_ttl_s=60.0)), base_url=BASE)
+
+
+def token_of(app, credentials):
+    reply = TestClient(app, base_url=BASE).post("/api/login", json=dict(zip(("username", "password"), credentials)))
+    assert reply.status_code == 200, reply.text
+    return reply.json()["token"]
 
 
 def login(client, credentials):
@@ -70,43 +66,44 @@ def test_static_files_name_no_other_host():
 
 
 # --- reading -----------------------------------------------------------------------------------
-def test_snapshot_is_anonymous_by_default_and_in_si(client, runtime):
-    snap = client.get("/api/snapshot").json()
+def test_snapshot_is_in_si(client, runtime, credentials):
+    headers = login(client, credentials)
+    snap = client.get("/api/snapshot", headers=headers).json()
     latest = snap["wells"][runtime.well]["latest"]
     assert latest["wob"]["time_s"] == 104.0
     assert snap["tracks"]["standpipe_pressure"]["unit"] == "Pa" and latest["standpipe_pressure"]["value"] == 180e5
-    assert client.get("/api/snapshot", params={"well": "nope"}).status_code == 404
+    assert client.get("/api/snapshot", params={"well": "nope"}, headers=headers).status_code == 404
 
 
-def test_tracks_endpoint_serves_the_registry_with_display_units(client, hub, runtime, make_auth, credentials):
+def test_tracks_endpoint_serves_the_registry_with_display_units(client, runtime, credentials):
     """GET /api/tracks is the registry (what the page converts with); 1 bar = 1e5 Pa and
     1 m/h = 1/3600 m/s by definition (NIST SP 811); reads need a token as the others do."""
-    tracks = client.get("/api/tracks").json()["tracks"]
+    assert client.get("/api/tracks").status_code == 401
+    tracks = client.get("/api/tracks", headers=login(client, credentials)).json()["tracks"]
     assert list(tracks) == list(TRACKS)
     spp = tracks["standpipe_pressure"]
     assert (spp["unit"], spp["display_unit"], spp["display_factor"]) == ("Pa", "bar", 1e-5)
     assert tracks["rop"]["display_unit"] == "m/h" and tracks["rop"]["display_factor"] * (1 / 3600) == pytest.approx(1.0)
     assert tracks["mse"]["high"] is None and tracks["mse"]["producer"] == "drilltwin.twin.derived"
-    closed = TestClient(create_app(hub, make_auth(anonymous_read=False)))
-    assert closed.get("/api/tracks").status_code == 401
-    assert closed.get("/api/tracks", headers=login(closed, credentials)).status_code == 200
 
 
-def test_history_returns_the_published_rows_with_null_for_absent(hub, runtime, make_auth):
+def test_history_returns_the_published_rows_with_null_for_absent(hub, runtime, make_auth, credentials):
     for t in range(10):
         hub.publish_frame("B-2", Frame(float(t), {"wob": 1000.0 * t} | ({"rop": 0.001 * t} if t % 2 == 0 else {})))
-    client = TestClient(create_app(hub, make_auth()))
-    reply = client.get("/api/history", params={"channels": "wob,rop", "seconds": 4, "well": "B-2"})
+    client = TestClient(create_app(hub, make_auth()), base_url=BASE)
+    reply = client.get("/api/history", params={"channels": "wob,rop", "seconds": 4, "well": "B-2"},
+                       headers=login(client, credentials))
     assert reply.status_code == 200
     assert reply.json() == {"well": "B-2", "time_s": [5.0, 6.0, 7.0, 8.0, 9.0], "seq": 10,
                             "values": {"wob": [5e3, 6e3, 7e3, 8e3, 9e3], "rop": [None, 0.006, None, 0.008, None]}}
 
 
-def test_depth_history_rows_are_means_over_each_drilled_step(hub, drilling, make_auth):
+def test_depth_history_rows_are_means_over_each_drilled_step(hub, drilling, make_auth, credentials):
     for i in range(25):   # 1 cm of hole per frame from 2000.00 m; the first frame only sets the start
         hub.publish_frame("D-4", *drilling(float(i), i))
-    client = TestClient(create_app(hub, make_auth()))
-    reply = client.get("/api/depth_history", params={"channels": "hole_depth,rop", "metres": 1.0, "well": "D-4"})
+    client = TestClient(create_app(hub, make_auth()), base_url=BASE)
+    reply = client.get("/api/depth_history", params={"channels": "hole_depth,rop", "metres": 1.0, "well": "D-4"},
+                       headers=login(client, credentials))
     body = reply.json()
     assert body["depth_m"] == pytest.approx([2000.1, 2000.2])
     # frames 1..10 (2000.01..2000.10 m) and 11..20: means 2000.055 and 2000.155 m
@@ -118,11 +115,12 @@ def test_depth_history_rows_are_means_over_each_drilled_step(hub, drilling, make
     ({"channels": "wob,weight"}, 400, "unknown track 'weight'; valid: hole_depth"),
     ({"channels": " , "}, 400, "name at least one track"),
     ({"channels": "wob", "seconds": 0}, 422, "greater than 0"),
-    ({"channels": "wob", "seconds": "nan"}, 422, "greater than 0"),
+    ({"channels": "wob", "seconds": "nan"}, 422, "finite number"),
+    ({"channels": "wob", "seconds": "inf"}, 422, "finite number"),
     ({"channels": "wob", "well": "Z-9"}, 404, "well 'Z-9' unknown"),
 ])
-def test_history_bad_requests_say_what_is_wrong(client, params, status, text):
-    reply = client.get("/api/history", params=params)
+def test_history_bad_requests_say_what_is_wrong(client, credentials, params, status, text):
+    reply = client.get("/api/history", params=params, headers=login(client, credentials))
     assert reply.status_code == status
     assert text in reply.text
 
@@ -193,13 +191,13 @@ def test_set_point_body_must_be_finite_numbers(client, credentials, runtime):
 
 def test_a_well_without_runtime_gives_503(hub, make_auth, credentials):
     hub.publish_frame("C-3", Frame(0.0, {"wob": 1.0}))
-    client = TestClient(create_app(hub, make_auth()))
+    client = TestClient(create_app(hub, make_auth()), base_url=BASE)
     reply = client.post("/api/autodriller/engage", json={"well": "C-3"}, headers=login(client, credentials))
     assert reply.status_code == 503 and "no runtime has registered actions" in reply.text
 
 
-def test_reading_needs_a_token_when_anonymous_read_is_off(hub, runtime, make_auth, credentials):
-    client = TestClient(create_app(hub, make_auth(anonymous_read=False)))
+def test_reading_needs_a_token_by_default(hub, runtime, make_auth, credentials):
+    client = TestClient(create_app(hub, make_auth()), base_url=BASE)
     assert client.get("/api/snapshot").status_code == 401
     assert client.get("/api/history", params={"channels": "wob"}).status_code == 401
     assert client.get("/").status_code == 200        # the page itself, to log in from
@@ -235,7 +233,8 @@ async def _hello(url, **hello):
     return ws, json.loads(await asyncio.wait_for(ws.recv(), 5.0))
 
 
-def test_websocket_hello_then_every_frame_in_batches_at_most_10_per_second(hub, runtime, serve, drilling, make_auth):
+def test_websocket_hello_then_every_frame_in_batches_at_most_10_per_second(hub, runtime, serve, drilling, make_auth,
+                                                                           credentials):
     for i in range(3):
         hub.publish_frame(runtime.well, *drilling(float(i), i))
     published = [3.0 + 0.01 * i for i in range(100)]
@@ -245,8 +244,8 @@ def test_websocket_hello_then_every_frame_in_batches_at_most_10_per_second(hub, 
             hub.publish_frame(runtime.well, *drilling(t, 3 + i))
             time.sleep(0.01)
 
-    async def scenario(url):
-        ws, hello = await _hello(url, seconds=60, metres=10)
+    async def scenario(url, token):
+        ws, hello = await _hello(url, token=token, seconds=60, metres=10)
         start = time.monotonic()
         worker = threading.Thread(target=publish_at_100_hz)
         worker.start()
@@ -265,9 +264,10 @@ def test_websocket_hello_then_every_frame_in_batches_at_most_10_per_second(hub, 
             await ws.close()
         return hello, times, seqs, batches, time.monotonic() - start
 
-    with serve(create_app(hub, make_auth())) as url:
-        hello, times, seqs, batches, elapsed = asyncio.run(scenario(url))
-    assert hello["type"] == "hello" and hello["well"] == runtime.well and hello["user"] is None
+    app = create_app(hub, make_auth())
+    with serve(app) as url:
+        hello, times, seqs, batches, elapsed = asyncio.run(scenario(url, token_of(app, credentials)))
+    assert hello["type"] == "hello" and hello["well"] == runtime.well and hello["user"] == "driller"
     assert hello["history"]["time_s"] == [0.0, 1.0, 2.0] and hello["history"]["seq"] == 3
     assert hello["snapshot"]["wells"][runtime.well]["latest"]["wob"]["time_s"] == 2.0
     assert times == published                                   # none lost, none repeated, in order
@@ -276,8 +276,8 @@ def test_websocket_hello_then_every_frame_in_batches_at_most_10_per_second(hub, 
     assert max(batches) > 1
 
 
-def test_websocket_needs_a_token_when_anonymous_read_is_off(hub, runtime, serve, make_auth, credentials):
-    app = create_app(hub, make_auth(anonymous_read=False))
+def test_websocket_needs_a_token_by_default(hub, runtime, serve, make_auth, credentials):
+    app = create_app(hub, make_auth())
 
     async def scenario(url, token):
         ws, first = await _hello(url, token=token)
@@ -289,8 +289,7 @@ def test_websocket_needs_a_token_when_anonymous_read_is_off(hub, runtime, serve,
 
     with serve(app) as url:
         refused, close = asyncio.run(scenario(url, None))
-        token = TestClient(app).post("/api/login", json=dict(zip(("username", "password"), credentials))).json()["token"]
-        ws_hello = asyncio.run(_hello_and_close(url, token))
+        ws_hello = asyncio.run(_hello_and_close(url, token_of(app, credentials)))
     assert refused == {"type": "error", "status": 401, "detail": "log in first: a token is needed"}
     assert close.code == 4401
     assert ws_hello["type"] == "hello" and ws_hello["user"] == "driller"
@@ -303,11 +302,12 @@ async def _hello_and_close(url, token):
     return first
 
 
-def test_websocket_bad_hello_is_answered_with_the_reason(hub, runtime, serve, make_auth):
-    async def scenario(url):
-        ws, first = await _hello(url, seconds=-5)
+def test_websocket_bad_hello_is_answered_with_the_reason(hub, runtime, serve, make_auth, credentials):
+    async def scenario(url, token):
+        ws, first = await _hello(url, token=token, seconds=-5)
         await ws.close()
         return first
-    with serve(create_app(hub, make_auth())) as url:
-        assert asyncio.run(scenario(url)) == {"type": "error", "status": 400,
+    app = create_app(hub, make_auth())
+    with serve(app) as url:
+        assert asyncio.run(scenario(url, token_of(app, credentials))) == {"type": "error", "status": 400,
                                               "detail": "hello seconds = -5: must be a number > 0"}

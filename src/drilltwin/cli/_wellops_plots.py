@@ -5,13 +5,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from ..physics.pore_pressure import G0, PorePressureProfile  # noqa: E402
+from .._mpl import plt, save
+from ..physics.pore_pressure import G0, PorePressureProfile
 
 
 def sg(pressure_pa: np.ndarray, depth_m: np.ndarray) -> np.ndarray:
@@ -39,10 +36,7 @@ def plot_pore_pressure(p: PorePressureProfile, mud_sg: np.ndarray, path: Path, t
     ax2.set_xlabel("equivalent density [sg]")
     ax2.legend(loc="lower left", fontsize=8)
     fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, path)
 
 
 def plot_trip_envelope(data: dict, path: Path, title: str) -> Path:
@@ -68,10 +62,7 @@ def plot_trip_envelope(data: dict, path: Path, title: str) -> Path:
     ax2.set_xlabel("equivalent density [sg], bit at total depth")
     ax2.legend(fontsize=8, loc="lower left")
     fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, path)
 
 
 def plot_mpd(connection, uncontrolled, kick, target_pa: float, pore_pa: float, path: Path, title: str) -> Path:
@@ -100,7 +91,4 @@ def plot_mpd(connection, uncontrolled, kick, target_pa: float, pore_pa: float, p
     ax3.plot(kick.time_s / 60, kick.influx_m3, "k", label="influx volume")
     ax3.set_ylabel("influx volume [m³]")
     fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, path)

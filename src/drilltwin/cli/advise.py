@@ -12,7 +12,7 @@ from rich.table import Table
 
 from ..advisory import RULES_PATH, RuleFileError, knowledge_base
 from ..advisory.engine import premise_text
-from .common import cli, console
+from .common import cli, error
 
 advise_app = typer.Typer(help="The advisor: rules with certainty factors, evaluated on labelled scenarios.",
                          no_args_is_help=True)
@@ -23,8 +23,7 @@ def _kb(rules: Path):
     try:
         return knowledge_base(rules)
     except (RuleFileError, FileNotFoundError) as exc:
-        console.print(f"[red]error:[/red] {exc}")
-        raise typer.Exit(2) from exc
+        error(str(exc))
 
 
 def _pct(x: float | None) -> str:

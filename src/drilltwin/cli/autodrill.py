@@ -20,7 +20,9 @@ from ..control.policy import load_plugin, policy_names
 from ..control.sensors import SensorSpec
 from ..plan.report import json_safe
 from ..sim.closed_loop import Mismatch
-from .common import DEFAULT_SCENARIO, cli, console, load, progress, quantity, table
+from ..io.folders import output_folder
+from .common import (DEFAULT_SCENARIO, cli, console, csv_columns, error, escape, json_record, load, progress,
+                     quantity, set_point, table)
 
 RPM = 60 / (2 * math.pi)
 
@@ -45,6 +47,17 @@ def _rows(metrics: dict) -> dict[str, object]:
     return out
 
 
+def _default_start(sc, stand_m: float) -> float:
+    """The scenario's start depth [m], moved up (and said so) when the stand would drill past
+    the formation's base (kept if the stand is longer than the formation: then refused)."""
+    depth, base = sc.simulation.start_depth, sc.formation.base_m
+    if depth + stand_m > base and base - stand_m >= sc.formation.top_m:
+        console.print(f"start depth {base - stand_m:g} m, not the scenario's {depth:g} m: the {stand_m:g} m stand "
+                      f"must end at the formation's base ({base:g} m); --start-depth sets it")
+        return base - stand_m
+    return depth
+
+
 @cli.command("autodrill")
 def autodrill_cmd(
     scenario: Path = typer.Argument(DEFAULT_SCENARIO, help="Scenario YAML (default: the thesis case)."),
@@ -57,7 +70,8 @@ def autodrill_cmd(
                                             "(impedance matching); default: the thesis's imposed speed."),
     stand: str = typer.Option("30 m", help="Length to drill, e.g. '30 m' (a stand) or '300 m'."),
     out: Path = typer.Option(Path("out/autodrill"), help="Folder for plots, command log and summary JSON."),
-    start_depth: Optional[str] = typer.Option(None, help="Bit depth at the start (default: scenario)."),
+    start_depth: Optional[str] = typer.Option(None, help="Bit depth at the start (default: the scenario's, or "
+                                                         "higher so that the stand ends at the formation's base)."),
     wob: Optional[str] = typer.Option(None, help="Start surface WOB, e.g. '100 kN' (default: scenario)."),
     speed: Optional[str] = typer.Option(None, help="Start surface rotary speed, e.g. '10 rad/s' (default: scenario)."),
     mismatch: float = typer.Option(0.0, min=-0.9, max=0.9, help="Model error m: the plant has (1+m)·μ and "
@@ -71,9 +85,9 @@ def autodrill_cmd(
     controller's own model), through seeded noisy sensors and the safety envelope."""
     sc = load(scenario)
     length = quantity(stand, "length", "--stand", 30.0)
-    depth = quantity(start_depth, "length", "--start-depth", sc.simulation.start_depth)
-    start = Command(quantity(wob, "force", "--wob", sc.simulation.wob),
-                    quantity(speed, "angular_speed", "--speed", sc.simulation.rotary_speed))
+    depth = quantity(start_depth, "length", "--start-depth", _default_start(sc, length))
+    start = Command(*set_point(sc, quantity(wob, "force", "--wob", sc.simulation.wob),
+                               quantity(speed, "angular_speed", "--speed", sc.simulation.rotary_speed)))
     spec = SensorSpec(sample_interval_s=None if sensor_rate is None else 1.0 / sensor_rate, seed=seed)
     try:
         for path in plugin or ():
@@ -92,9 +106,8 @@ def autodrill_cmd(
             task = bar.add_task(f"drilling {length:g} m ({policy})", total=1.0)
             result = drill(setup, driller, progress=lambda f: bar.update(task, completed=f))
     except (ValueError, RuntimeError) as exc:
-        console.print(f"[red]error:[/red] {exc}")
-        raise typer.Exit(2)
-    out.mkdir(parents=True, exist_ok=True)
+        error(str(exc))
+    output_folder(out)
     from ..plots_closed_loop import plot_depth, plot_stability_path, plot_time
 
     title = f"{sc.name}: {policy}, {depth:g}-{depth + length:g} m"
@@ -103,8 +116,9 @@ def autodrill_cmd(
              "depth": plot_depth([result], out / "depth.png", title, tops),
              "stability_path": plot_stability_path([result], setup.stability_bands(), out / "stability_path.png",
                                                    title)}
-    np.savetxt(out / "commands.csv", np.column_stack(list(result.log.values())), delimiter=",",
-               header=",".join(result.log), comments="")
+    log = csv_columns(result.log)
+    np.savetxt(out / "commands.csv", np.column_stack(list(log.values())), delimiter=",", header=",".join(log),
+               comments="")
     report = {"scenario": sc.name, "policy": policy, "start_depth_m": depth, "stand_m": length,
               "start_command": {"wob_n": start.wob_n, "omega_rad_s": start.rotary_speed_rad_s},
               "mismatch": {"friction": mismatch, "damping": -mismatch}, "metrics": result.metrics,
@@ -113,11 +127,12 @@ def autodrill_cmd(
     text = json.dumps(json_safe(report), indent=2)
     (out / "summary.json").write_text(text)
     if as_json:
-        typer.echo(text)
+        typer.echo(json.dumps(json_record(json_safe(report)), indent=2))
         return
     c = Console()
     c.print(table(f"{title} ({'reached' if result.metrics['reached'] else 'NOT reached'})", _rows(result.metrics)))
     solver = result.policy.get("solver")
     if solver:
         c.print(table("NMPC solves", solver))
-    c.print(f"wrote {', '.join(str(v) for v in files.values())}, {out / 'commands.csv'}, {out / 'summary.json'}")
+    c.print(escape(f"wrote {', '.join(str(v) for v in files.values())}, {out / 'commands.csv'}, "
+                   f"{out / 'summary.json'}"))

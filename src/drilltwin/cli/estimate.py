@@ -17,14 +17,14 @@ from typing import Optional
 import numpy as np
 import typer
 from rich.console import Console
-from rich.table import Table
 
 from ..estimate.bit_loads import DEFAULT_FRICTION_FACTOR, BitLoadMethod, bit_loads_from_channels
 from ..estimate.es_diagram import SEDIMENTARY, DepthWindowFit, es_points, fit_by_depth
 from ..estimate.rig_state import RigState, classify_rig_states
 from ..io.read import read_log
 from ..plan.report import json_safe
-from .common import cli, console, quantity
+from .common import cli, error, escape, grid, json_record, quantity, said
+from ..io.folders import output_folder
 
 NEEDED = ("wob", "surface_torque", "rop", "rotary_speed")
 STATE_INPUTS = {"hole_depth": "hole_depth_m", "bit_depth": "bit_depth_m", "block_position": "block_position_m",
@@ -81,11 +81,14 @@ def read_drilling_rows(path: Path, bit_diameter_m: float | None = None,
     return data.iloc[order].reset_index(drop=True), counts
 
 
-def _interval(value: float | None, ci, scale: float = 1.0, digits: int = 1) -> str:
-    """'12.3 [10.1, 14.0]' (value and interval times scale), '—' when there is no value."""
-    if value is None:
-        return "—"
-    return f"{value * scale:.{digits}f} [{ci[0] * scale:.{digits}f}, {ci[1] * scale:.{digits}f}]"
+def _interval(value: float | None, ci, scale: float = 1.0) -> tuple[float, float, float] | None:
+    """A table cell: (value, interval low, high) times scale; None when there is no value."""
+    return None if value is None else (value * scale, ci[0] * scale, ci[1] * scale)
+
+
+def _shown(digits: int):
+    """The formatter of an _interval cell: '12.3 [10.1, 14.0]', '—' for None."""
+    return lambda v: "—" if v is None else f"{v[0]:.{digits}f} [{v[1]:.{digits}f}, {v[2]:.{digits}f}]"
 
 
 def _range(values: np.ndarray, tail: float = 0.005) -> tuple[float, float]:
@@ -98,10 +101,7 @@ def _range(values: np.ndarray, tail: float = 0.005) -> tuple[float, float]:
 def _plot(fits: list[DepthWindowFit], depth, e, s, out: Path, title: str, zeta: float | None) -> tuple[Path, Path]:
     """The depth plot (E, S; ε, μγ and η of the windows within the physical bounds) and the
     E–S diagram with each window's friction line (refused windows grey, dashed)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .._mpl import plt, save
 
     mpa = 1e-6
     valid = [f for f in fits if f.refused is None]
@@ -149,10 +149,7 @@ def _plot(fits: list[DepthWindowFit], depth, e, s, out: Path, title: str, zeta: 
     for a in ax:
         a.grid(alpha=0.3)
     fig.suptitle(f"{title}: {len(valid)} of {len(fits)} windows within the physical bounds")
-    fig.tight_layout()
-    depth_png = out / "es_depth.png"
-    fig.savefig(depth_png, dpi=110)
-    plt.close(fig)
+    depth_png = save(fig, out / "es_depth.png")
 
     fig, ax = plt.subplots(figsize=(8, 7))
     sc = ax.scatter(s * mpa, e * mpa, c=depth, s=2, cmap="viridis", alpha=0.5)
@@ -168,11 +165,7 @@ def _plot(fits: list[DepthWindowFit], depth, e, s, out: Path, title: str, zeta: 
     ax.set_ylabel("specific energy E = 2T/(a²d) [MPa]")
     ax.set_title(f"{title}: E–S diagram, friction lines per window (grey dashed: refused)")
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    diagram_png = out / "es_diagram.png"
-    fig.savefig(diagram_png, dpi=110)
-    plt.close(fig)
-    return depth_png, diagram_png
+    return depth_png, save(fig, out / "es_diagram.png")
 
 
 @cli.command("estimate")
@@ -200,8 +193,7 @@ def estimate_cmd(
     block_m = quantity(block, "length", "--block", 0.0)
     bit_m = quantity(bit_size, "length", "--bit-size", None)
     if not (window_m > 0 and block_m > 0):
-        console.print(f"[red]error:[/red] --window and --block must be > 0 m (got {window_m:g} m, {block_m:g} m)")
-        raise typer.Exit(2)
+        error(f"--window and --block must be > 0 m (got {window_m:g} m, {block_m:g} m)")
     try:
         data, counts = read_drilling_rows(file, bit_m, friction_factor)
         depth = data["depth_m"].to_numpy()
@@ -210,13 +202,11 @@ def estimate_cmd(
         fits = fit_by_depth(depth, e, s, window_m, zeta, block=max(1, round(block_m / max(spacing, 1e-6))),
                             n_boot=n_boot)
     except (ValueError, FileNotFoundError) as exc:
-        console.print(f"[red]error:[/red] {exc}")
-        raise typer.Exit(2)
+        error(str(exc))
     if not fits:
-        console.print(f"[red]error:[/red] {file}: no depth window of {window_m:g} m holds 30 or more usable "
-                      f"drilling points ({depth.size} points in all); try a longer --window")
-        raise typer.Exit(2)
-    out.mkdir(parents=True, exist_ok=True)
+        error(f"{file}: no depth window of {window_m:g} m holds 30 or more usable drilling points "
+              f"({depth.size} points in all); try a longer --window")
+    output_folder(out)
     title = file.stem
     depth_png, diagram_png = _plot(fits, depth, e, s, out, title, zeta)
     valid = [f for f in fits if f.refused is None]
@@ -231,21 +221,24 @@ def estimate_cmd(
     }
     (out / "estimate.json").write_text(json.dumps(report, indent=2))
     if as_json:
-        typer.echo(json.dumps(report, indent=2))
+        typer.echo(json.dumps(json_record(report), indent=2))
         return
-    table = Table(title=f"{title}: friction line per {window_m:g} m, bit loads "
-                        f"(MPa; {fits[0].line.level:.0%} intervals)")
-    for col in ("depth (m)", "E0", "μγ", "E0 < ε ≤ E5%", "ε (cutting point)", "η", "points", "refused"):
-        table.add_column(col)
-    for f in fits:
-        line = f.line
-        eta = _interval(line.efficiency, line.efficiency_ci, digits=2) if line.efficiency is not None else \
-            f"{line.efficiency_bounds[0]:.2f}..{line.efficiency_bounds[1]:.2f}"
-        table.add_row(f"{f.top_m:.0f}-{f.base_m:.0f}", _interval(line.e0_pa, line.e0_ci, 1e-6),
-                      _interval(line.mu_gamma, line.mu_gamma_ci, digits=2),
-                      f"{line.epsilon_bounds_pa[0] / 1e6:.1f}..{line.epsilon_bounds_pa[1] / 1e6:.1f}",
-                      _interval(line.epsilon_pa, line.epsilon_ci, 1e-6), eta, str(line.n_points), f.refused or "—",
-                      style="dim" if f.refused else None)
+    def span(digits: int):
+        return lambda v: f"{v[0]:.{digits}f}..{v[1]:.{digits}f}"
+
+    table = grid(f"{title}: friction line per {said(window_m, 'm', 'm')}, bit loads ({fits[0].line.level:.0%} "
+                 "intervals)", {"depth (m)": lambda v: f"{v[0]:.0f}-{v[1]:.0f}", "E0 (MPa)": _shown(1),
+                                "μγ": _shown(2), "E0 < ε ≤ E5% (MPa)": span(1),
+                                "ε, cutting point (MPa)": _shown(1),
+                                "η": lambda v: span(2)(v) if len(v) == 2 else _shown(2)(v), "points": None,
+                                "refused": None},
+                 [((f.top_m, f.base_m), _interval(f.line.e0_pa, f.line.e0_ci, 1e-6),
+                   _interval(f.line.mu_gamma, f.line.mu_gamma_ci),
+                   tuple(b / 1e6 for b in f.line.epsilon_bounds_pa),
+                   _interval(f.line.epsilon_pa, f.line.epsilon_ci, 1e-6),
+                   _interval(f.line.efficiency, f.line.efficiency_ci) or tuple(f.line.efficiency_bounds),
+                   f.line.n_points, f.refused or "—") for f in fits],
+                 ["dim" if f.refused else None for f in fits])
     c = Console()
     c.print(table)
     methods = ", ".join(f"{n} {m}" for m, n in counts["bit_load_methods"].items())
@@ -253,5 +246,5 @@ def estimate_cmd(
             f"{counts['rows_read']} rows in the file); bit loads: {methods}. {len(valid)} of {len(fits)} windows "
             "within the physical bounds; refused windows are listed with their reason and are not estimates.")
     for note in counts["bit_load_notes"]:
-        c.print(f"  {note}")
-    c.print(f"wrote {depth_png}, {diagram_png}, {out / 'estimate.json'}")
+        c.print(escape(f"  {note}"))
+    c.print(escape(f"wrote {depth_png}, {diagram_png}, {out / 'estimate.json'}"))

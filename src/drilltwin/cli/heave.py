@@ -12,7 +12,7 @@ import numpy as np
 import typer
 from rich.console import Console
 
-from .common import DEFAULT_SCENARIO, cli, console, load, quantity, table
+from .common import DEFAULT_SCENARIO, cli, error, escape, json_record, load, quantity, table
 
 
 @cli.command("heave")
@@ -51,8 +51,7 @@ def heave_cmd(
         passive = PassiveCompensator(friction_fraction=friction)
         active = ActiveCompensator(bandwidth_rad_s=2 * math.pi * bandwidth_hz)
     except ValueError as exc:
-        console.print(f"[red]error:[/red] {exc}")
-        raise typer.Exit(2) from exc
+        error(str(exc))
     rig = sea.response(rao)
     w = np.linspace(0.05, 5.0, 5000) * 2 * math.pi / tp_s
     s_wave = jonswap(w, hs_m, tp_s, gamma)
@@ -84,7 +83,7 @@ def heave_cmd(
     if plot is not None:
         report["plot"] = str(_plot(plot, w, s_wave, s_rig, runs, f"Hs {hs_m:g} m, Tp {tp_s:g} s, γ {gamma:g}"))
     if as_json:
-        typer.echo(json.dumps(report, indent=2))
+        typer.echo(json.dumps(json_record(report), indent=2))
         return
     c = Console()
     c.print(table("Sea state and rig heave", report["sea"]))
@@ -92,14 +91,11 @@ def heave_cmd(
     for name, row in report["compensators"].items():
         c.print(table(f"Compensator: {name}", row))
     if plot is not None:
-        c.print(f"wrote {report['plot']}")
+        c.print(escape(f"wrote {report['plot']}"))
 
 
 def _plot(path: Path, w, s_wave, s_rig, runs, title: str) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .._mpl import plt, save
 
     fig, ax = plt.subplots(2, 1, figsize=(10, 8))
     ax[0].plot(w, s_wave, label="waves (JONSWAP)")
@@ -114,8 +110,4 @@ def _plot(path: Path, w, s_wave, s_rig, runs, title: str) -> Path:
     ax[1].set_xlabel("t [s]")
     ax[1].set_ylabel("WOB at the bit [kN]")
     ax[1].legend()
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, path)

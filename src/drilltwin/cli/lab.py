@@ -14,7 +14,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from .common import cli, console, quantity, table
+from .common import cli, error, json_record, quantity, table
 
 lab_app = typer.Typer(help="The HIL lab rig's operating software: state machine, signals, HIL loop.",
                       no_args_is_help=True)
@@ -33,8 +33,7 @@ class PlantKind(str, Enum):
 
 
 def _fail(exc: Exception) -> None:
-    console.print(f"[red]error:[/red] {exc}")
-    raise typer.Exit(2)
+    error(str(exc))
 
 
 @lab_app.command("fsm-table")
@@ -49,7 +48,7 @@ def fsm_table(as_json: bool = typer.Option(False, "--json", help="Print states a
                         for (s, e), t in TRANSITIONS.items()],
     }
     if as_json:
-        typer.echo(json.dumps(report, indent=2))
+        typer.echo(json.dumps(json_record(report), indent=2))
         return
     c = Console()
     states = Table(title="States")
@@ -104,16 +103,13 @@ def signal_cmd(
     if plot is not None:
         report["plot"] = str(_plot_signal(t, y, plot, f"{kind.value}: {signal}"))
     if as_json:
-        typer.echo(json.dumps(report, indent=2))
+        typer.echo(json.dumps(json_record(report), indent=2))
         return
     Console().print(table(f"{kind.value} signal", {k: v for k, v in report.items() if k != "parameters"}))
 
 
 def _plot_signal(t: np.ndarray, y: np.ndarray, path: Path, title: str) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .._mpl import plt, save
 
     fig, ax = plt.subplots(figsize=(10, 3.5))
     ax.plot(t, y, lw=0.8)
@@ -121,11 +117,7 @@ def _plot_signal(t: np.ndarray, y: np.ndarray, path: Path, title: str) -> Path:
     ax.set_ylabel("value [unit of the driven channel]")
     ax.set_title(title, fontsize=9)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save(fig, path, dpi=120)
 
 
 @lab_app.command("hil")
@@ -206,9 +198,9 @@ def hil_cmd(
     if summary is not None:
         report["log"] = {"directory": str(summary.directory), "rows": sum(summary.rows.values())}
     if as_json:
-        typer.echo(json.dumps(report, indent=2))
+        typer.echo(json.dumps(json_record(report), indent=2))
         return
     c = Console()
     where = "in real time" if supervisor is None else "in simulated time"
     c.print(table(f"HIL loop at {rate:g} Hz for {duration:g} s {where} ({run.stop_reason})", loop))
-    c.print(table("Model bit motion at the end", run.final))
+    c.print(table("Model bit motion at the end", {f"{k} ({HIL_OUTPUTS[k]})": v for k, v in run.final.items()}))

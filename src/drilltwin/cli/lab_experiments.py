@@ -12,7 +12,7 @@ from typing import Optional
 import typer
 from rich.console import Console
 
-from .common import console, quantity, table
+from .common import error, escape, json_record, quantity, table
 from .lab import lab_app
 
 
@@ -26,19 +26,18 @@ def _report(experiment, out: Path, stem: str, as_json: bool, rows: dict) -> None
 
     report = save(experiment, out, stem)
     if as_json:
-        typer.echo(json.dumps(report, indent=2))
+        typer.echo(json.dumps(json_record(report), indent=2))
         return
     c = Console()
     c.print(table(experiment.name, rows))
-    c.print(f"wrote {', '.join(report['files'].values())}")
+    c.print(escape(f"wrote {', '.join(report['files'].values())}"))
 
 
 def _run(function, **kwargs):
     try:
         return function(**kwargs)
     except ValueError as exc:
-        console.print(f"[red]error:[/red] {exc}")
-        raise typer.Exit(2)
+        error(str(exc))
 
 
 def _rpm(text: Optional[str]) -> float:
@@ -71,13 +70,12 @@ def drill_off(
     try:
         levels = tuple(float(w) * 1e3 for w in wobs.split(","))
     except ValueError:
-        console.print(f"[red]error:[/red] --wobs = {wobs!r}: give kN values separated by commas")
-        raise typer.Exit(2)
+        error(f"--wobs = {wobs!r}: give kN values separated by commas")
     exp = _run(drill_off_test, rock=_rock(rock), wobs_n=levels, rpm=_rpm(speed),
                level_s=quantity(level, "time", "--level", 1.5), seed=seed)
     s = exp.summary
-    _report(exp, out, "drill_off", as_json, {"rock": s["rock"], "Maurer K [1/m]": s["maurer"]["k_per_m"],
-                                              "Maurer threshold W0 [N]": s["maurer"]["threshold_wob_n"],
+    _report(exp, out, "drill_off", as_json, {"rock": s["rock"], "Maurer K (1/m)": s["maurer"]["k_per_m"],
+                                              "Maurer threshold W0 (N)": s["maurer"]["threshold_wob_n"],
                                               "Maurer R²": s["maurer"]["r_squared"],
                                               "straight line R²": s["straight_line_r_squared"]})
 
@@ -111,8 +109,7 @@ def heave(
     from ..lab.experiments import heave_superposition
 
     if cycles < 2:
-        console.print(f"[red]error:[/red] --cycles = {cycles!r}: must be >= 2")
-        raise typer.Exit(2)
+        error(f"--cycles = {cycles!r}: must be >= 2")
     exp = _run(heave_superposition, amplitude_m=quantity(amplitude, "length", "--amplitude", 0.05),
                frequency_hz=frequency, cycles=cycles, seed=seed)
     s = exp.summary
@@ -137,7 +134,7 @@ def kick(
                back_pressure_pa=quantity(back_pressure, "pressure", "--back-pressure", 1e6),
                duration_s=quantity(duration, "time", "--duration", 6.0), seed=seed)
     s = exp.summary
-    rows = {"breach at [s]": s["breach_s"] if s["breach_s"] is not None else "not reached",
+    rows = {"breach at (s)": s["breach_s"] if s["breach_s"] is not None else "not reached",
             "all four detected": s["all_four_detected"]}
     for name, item in (s["indicators"] or {}).items():
         rows[f"{name} change"] = item["relative_change"]

@@ -12,13 +12,16 @@ from typing import Optional
 
 import typer
 from rich.console import Console
-from rich.table import Table
 
 from .. import app as core
 from ..control.setpoint import InfeasibleSetpoint, SetpointLimits, optimize_setpoint
-from .common import DEFAULT_SCENARIO, cli, console, load, quantity, table
+from ..display import in_unit
+from .common import (DEFAULT_SCENARIO, cli, console, error, escape, grid, json_record, load, quantity, said, set_point,
+                     shown, table)
 
 RPM = 60 / (2 * math.pi)
+SHOWN_AS = {"N": "kN", "N*m": "kN·m", "m": "mm", "rad/s": "rpm", "Pa": "MPa", "Pa*s/m": "MPa·s/m", "m/s": "m/h"}
+"""The unit a constraint or objective held in an SI unit (control.setpoint's spelling) is shown in."""
 
 
 class Objective(str, Enum):
@@ -49,47 +52,54 @@ def optimize_cmd(
     try:
         bit = sc.bit_rock(at)
     except ValueError as exc:
-        console.print(f"[red]error:[/red] --depth: {exc}")
-        raise typer.Exit(2)
+        error(f"--depth: {exc}")
     bit = bit.with_rock(quantity(epsilon, "pressure", "--epsilon", bit.epsilon_pa),
                         quantity(sigma, "pressure", "--sigma", bit.sigma_pa))
     bit = replace(bit, wear_flat_m=quantity(wear_flat, "length", "--wear-flat", bit.wear_flat_m))
     try:
-        limits = SetpointLimits.from_rig(sc.rig.with_values(
-            min_wob=quantity(wob_min, "force", "--wob-min", sc.rig.min_wob),
-            min_rotary_speed=quantity(speed_min, "angular_speed", "--speed-min", sc.rig.min_rotary_speed)))
+        low_wob, low_speed = set_point(sc, quantity(wob_min, "force", "--wob-min", sc.rig.min_wob),
+                                       quantity(speed_min, "angular_speed", "--speed-min", sc.rig.min_rotary_speed),
+                                       "--wob-min", "--speed-min")
+        limits = SetpointLimits.from_rig(sc.rig.with_values(min_wob=low_wob, min_rotary_speed=low_speed))
         with console.status("stability band of the string and bit (cached per case) ..."):
             opt = optimize_setpoint(bit, case.string, limits, objective.value, margin, case.options)
     except InfeasibleSetpoint as exc:
-        console.print(f"[red]infeasible:[/red] {exc}")
+        console.print(f"[red]infeasible:[/red] {escape(str(exc))}")
         raise typer.Exit(3)
     except (ValueError, RuntimeError) as exc:
-        console.print(f"[red]error:[/red] {exc}")
-        raise typer.Exit(2)
+        error(str(exc))
     report = {"scenario": sc.name, "depth_m": at, "epsilon_pa": bit.epsilon_pa, "sigma_pa": bit.sigma_pa,
               "wear_flat_m": bit.wear_flat_m} | opt.to_dict()
     if as_json:
-        typer.echo(json.dumps(report, indent=2))
+        typer.echo(json.dumps(json_record(report), indent=2))
         return
     c = Console()
-    c.print(table(f"Optimum ({objective.value}, margin {margin:g}): {sc.name}, ε = {bit.epsilon_pa / 1e6:.0f} MPa, "
-                  f"σ = {bit.sigma_pa / 1e6:.0f} MPa, l = {bit.wear_flat_m * 1e3:.2f} mm", {
-                      "surface WOB (kN)": opt.wob_n / 1e3, "surface WOB (t)": opt.wob_n / 9806.65,
+    unit = SHOWN_AS[opt.objective_unit]
+    c.print(table(f"Optimum ({objective.value}, margin {margin:g}): {sc.name}, "
+                  f"ε = {said(bit.epsilon_pa, 'Pa', 'MPa')}, σ = {said(bit.sigma_pa, 'Pa', 'MPa')}, "
+                  f"l = {said(bit.wear_flat_m, 'm', 'mm')}", {
+                      "surface WOB (kN)": opt.wob_n / 1e3,
                       "rotary speed (rpm)": opt.omega_rad_s * RPM, "rotary speed (rad/s)": opt.omega_rad_s,
-                      f"objective {objective.value} ({opt.objective_unit})": opt.objective_value}))
-    top = " (top of the scan)" if opt.stable_band_hi_rad_s >= 2 * limits.omega_max_rad_s else ""
+                      f"objective {objective.value} ({unit})":
+                          in_unit(opt.objective_value, opt.objective_unit, unit, "si")[0]}))
+    top = ", its top the top of the scan" if opt.stable_band_hi_rad_s >= 2 * limits.omega_max_rad_s else ""
     c.print(table("Steady drilling there", {
         "ROP (m/h)": opt.rop_m_s * 3600, "MSE (MPa)": opt.mse_pa / 1e6, "MSI (MPa·s/m)": opt.msi_pa_s_m / 1e6,
         "torque on bit (kN·m)": opt.torque_on_bit_nm / 1e3, "surface torque (kN·m)": opt.surface_torque_nm / 1e3,
         "depth of cut (mm/rev)": opt.depth_of_cut_m * 1e3,
         "depth of cut (mm/blade)": opt.depth_of_cut_per_blade_m * 1e3,
-        "stable band at this WOB (rpm)": f"{opt.stable_band_lo_rad_s * RPM:.0f} .. "
-                                         f"{opt.stable_band_hi_rad_s * RPM:.0f}{top}"}))
-    limits_table = Table(title="Constraints (multiplier: objective gained per unit the limit is relaxed)")
-    for col in ("constraint", "value", "limit", "slack", "multiplier", "active"):
-        limits_table.add_column(col)
-    for con in opt.constraints:
-        limits_table.add_row(con.name, f"{con.value:.6g} {con.unit}", f"{con.limit:.6g}", f"{con.slack:.3g}",
-                             f"{con.multiplier:.3g} {opt.objective_unit} per {con.unit}" if con.active else "",
-                             "ACTIVE" if con.active else "")
-    c.print(limits_table)
+        f"stable band at this WOB{top} (rpm)": (opt.stable_band_lo_rad_s * RPM, opt.stable_band_hi_rad_s * RPM)}))
+    c.print(grid("Constraints (value, limit and slack in the unit of the row; multiplier: objective gained per "
+                 "unit the limit is relaxed)", dict.fromkeys(("constraint", "value", "limit", "slack", "multiplier",
+                                                              "active")), [_constraint_row(con, opt) for con in
+                                                                           opt.constraints]))
+
+
+def _constraint_row(con, opt) -> tuple[str, ...]:
+    """A constraint's cells with its value, limit, slack and multiplier in the --units system."""
+    unit, goal = SHOWN_AS[con.unit], SHOWN_AS[opt.objective_unit]
+    (value, label), (limit, _), (slack, _) = (shown(x, con.unit, unit) for x in (con.value, con.limit, con.slack))
+    per, goal_label = shown(con.multiplier, opt.objective_unit, goal)
+    per /= shown(1.0, con.unit, unit)[0]
+    return (con.name, f"{value:.6g} {label}", f"{limit:.6g} {label}", f"{slack:.3g} {label}",
+            f"{per:.3g} {goal_label} per {label}" if con.active else "", "ACTIVE" if con.active else "")

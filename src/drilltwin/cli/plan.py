@@ -17,35 +17,44 @@ from ..config import ConfigError
 from ..plan import load_plan, mc_case, monte_carlo, plan_section
 from ..estimate import rop_protocols as protocols
 from ..plan.report import json_safe, report_data, write_report
-from .common import cli, console, progress
+from .common import cli, console, error, escape, grid, json_record, progress, shown
 
 
 def _load(path: Path):
     try:
         return load_plan(path)
     except ConfigError as exc:
-        console.print(f"[red]error:[/red] {exc}")
-        raise typer.Exit(2)
+        error(str(exc))
 
 
 def _summary(results, mc) -> Table:
-    t = Table(title="Plans (chosen candidate: least cost per metre)")
-    for col in ("plan", "bit + string", "on bottom [h]", "trips [h]", "cost", "cost/m", "layers at stick-slip risk",
-                "MC time P10/P50/P90 [h]"):
-        t.add_column(col)
+    per, length = shown(1.0, "m", "m")          # metres (or feet) in a metre
+    rows = []
     for r in results:
         if r.best is None:
-            t.add_row(r.name, "none drills every layer", *[""] * 6)
+            rows.append((r.name, "none drills every layer", *[None] * 6))
             continue
         c, s = r.chosen, r.chosen.schedule
         risky = sum(1 for layer in c.layers if layer.risk != "low")
-        q = ""
-        if r.name in mc:
-            p = mc[r.name].summary["total_s"]
-            q = " / ".join(f"{p[k] / 3600:.2f}" for k in ("p10", "p50", "p90"))
-        t.add_row(r.name, f"{c.bit} + {c.string}", f"{s.drilling_s / 3600:.2f}", f"{s.trip_s / 3600:.2f}",
-                  f"{s.cost:,.0f} {r.currency}", f"{s.cost_per_m:,.1f}", f"{risky} of {len(c.layers)}", q)
-    return t
+        p = mc[r.name].summary["total_s"] if r.name in mc else None
+        rows.append((r.name, f"{c.bit} + {c.string}", s.drilling_s / 3600, s.trip_s / 3600,
+                     f"{s.cost:,.0f} {r.currency}", f"{s.cost_per_m / per:,.1f}", f"{risky} of {len(c.layers)}",
+                     None if p is None else tuple(p[k] / 3600 for k in ("p10", "p50", "p90"))))
+    hours = lambda v: "" if v is None else f"{v:.2f}"  # noqa: E731
+    return grid(f"Plans (chosen candidate: least cost per {length})", {
+        "plan": None, "bit + string": None, "on bottom (h)": hours, "trips (h)": hours, "cost": None,
+        f"cost/{length}": None, "layers at stick-slip risk": None,
+        "MC time P10/P50/P90 (h)": lambda v: "" if v is None else " / ".join(f"{x:.2f}" for x in v)}, rows)
+
+
+def _road_maps(results, mc, out: Path) -> list[Path]:
+    """out/road_map.png of the plan (road_map_1.png, ... of the what-ifs): the chosen candidate
+    per layer (plots.plot_road_map), for each plan with a candidate that drills every layer."""
+    from ..plots import plot_road_map
+
+    plans = report_data(results, mc)["plans"]
+    return [plot_road_map(entry, out / ("road_map.png" if k == 0 else f"road_map_{k}.png"))
+            for k, (r, entry) in enumerate(zip(results, plans)) if r.best is not None]
 
 
 @cli.command("plan")
@@ -68,8 +77,7 @@ def plan_cmd(
     plans = [_load(p) for p in [plan_file, *compare]]
     names = [p.name for p in plans]
     if len(set(names)) < len(names):
-        console.print(f"[red]error:[/red] the plans need distinct names to be compared; got {names}")
-        raise typer.Exit(2)
+        error(f"the plans need distinct names to be compared; got {names}")
     results, mc, notes = [], {}, []
     try:
         with progress() as bar:
@@ -92,16 +100,16 @@ def plan_cmd(
                 mc[plan.name] = monte_carlo(case, samples, seed, workers=workers, scheduler=scheduler,
                                             progress=lambda d, total, task=task: bar.update(task, completed=d))
     except (ValueError, RuntimeError, OSError) as exc:
-        console.print(f"[red]error:[/red] {exc}")
-        raise typer.Exit(2)
+        error(str(exc))
     html_path, json_path = write_report(results, mc, out, notes)
+    maps = _road_maps(results, mc, out)
     if as_json:
-        typer.echo(json.dumps(report_data(results, mc)))
+        typer.echo(json.dumps(json_record(report_data(results, mc))))
         return
     Console().print(_summary(results, mc))
     for note in notes:
-        console.print(f"[yellow]note:[/yellow] {note}")
-    console.print(f"wrote {html_path} and {json_path}")
+        console.print(f"[yellow]note:[/yellow] {escape(note)}")
+    console.print(escape(f"wrote {html_path}, {json_path}" + "".join(f", {m}" for m in maps)))
     if any(r.best is None for r in results):
         raise typer.Exit(3)
 
@@ -131,12 +139,10 @@ def calibrate_cmd(
         protocols.check_models(model)
         total = protocols.steps(plan, model, increment, folds or None)
     except (ValueError, OSError) as exc:
-        console.print(f"[red]error:[/red] {exc}")
-        raise typer.Exit(2)
+        error(str(exc))
     if not plan:
-        console.print(f"[red]error:[/red] nothing to run: {', '.join(protocol)} need(s) more wells than "
-                      f"{len(train) + len(held)} (one-for-all: 2, all-for-one: 3)")
-        raise typer.Exit(2)
+        error(f"nothing to run: {', '.join(protocol)} need(s) more wells than {len(train) + len(held)} "
+              "(one-for-all: 2, all-for-one: 3)")
     with progress() as bar:
         task = bar.add_task(f"{len(plan)} splits, {total} fits", total=total)
         splits = protocols.run(plan, model, increment, folds or None,
@@ -144,11 +150,13 @@ def calibrate_cmd(
     plots = [str(protocols.plot_continuous(s, out / f"continuous_{s.test[0]}.png"))
              for s in splits if s.protocol == "continuous"]
     if as_json:
-        typer.echo(json.dumps(json_safe({"publication": protocols.PUBLICATION,
-                                         "splits": [s.to_dict() for s in splits], "plots": plots}), indent=2))
+        typer.echo(json.dumps(json_record(json_safe({"publication": protocols.PUBLICATION,
+                                                     "splits": [s.to_dict() for s in splits], "plots": plots})),
+                              indent=2))
         return
-    t = Table(title="ROP MAE in m/h per protocol split (⚑ share of predictions flagged; cov: 90 % interval coverage; "
-                    "'on n rows': folds refused)")
+    per, rate = shown(1.0, "m/h", "m/h")
+    t = Table(title=f"ROP MAE in {rate} per protocol split (⚑ share of predictions flagged; cov: 90 % interval "
+                    "coverage; 'on n rows': folds refused)")
     t.add_column("split", no_wrap=True)
     for col in ("rows", *model):
         t.add_column(col)
@@ -159,7 +167,7 @@ def calibrate_cmd(
             sc = s.scores[name]
             if sc.note:
                 notes.setdefault(f"{name}: {sc.note}", []).append(s.label)
-            cell = "—" if sc.mae_m_h is None else f"{sc.mae_m_h:.2f}"
+            cell = "—" if sc.mae_m_h is None else f"{sc.mae_m_h * per:.2f}"
             if sc.mae_m_h is not None and sc.rows < s.truth_m_s.size:
                 cell += f" on {sc.rows} rows"
             if sc.flagged_share:
@@ -170,6 +178,6 @@ def calibrate_cmd(
         t.add_row(s.label, str(s.truth_m_s.size), *cells)
     Console(width=max(120, 14 * len(model) + max(len(s.label) for s in splits) + 12)).print(t)
     for note, labels in notes.items():
-        console.print(f"[yellow]note:[/yellow] {note} ({', '.join(labels)})", highlight=False)
+        console.print(f"[yellow]note:[/yellow] {escape(note)} ({escape(', '.join(labels))})", highlight=False)
     if plots:
-        console.print(f"plots: {', '.join(plots)}")
+        console.print(escape(f"plots: {', '.join(plots)}"))

@@ -12,7 +12,9 @@ from rich.console import Console
 
 from .. import app as core
 from ..physics.drillstring import Lumping
-from .common import DEFAULT_SCENARIO, cli, console, load, progress, quantity, table
+from ..io.folders import output_folder
+from .common import (DEFAULT_SCENARIO, cli, csv_columns, error, escape, json_record, load, progress, quantity,
+                     set_point, table)
 
 
 @cli.command()
@@ -30,8 +32,8 @@ def simulate(
     """Simulate the RGD drilling model at one set point; write plots and a summary."""
     sc = load(scenario)
     sim_cfg = sc.simulation
-    wob_n = quantity(wob, "force", "--wob", sim_cfg.wob)
-    omega = quantity(speed, "angular_speed", "--speed", sim_cfg.rotary_speed)
+    wob_n, omega = set_point(sc, quantity(wob, "force", "--wob", sim_cfg.wob),
+                             quantity(speed, "angular_speed", "--speed", sim_cfg.rotary_speed))
     dur = quantity(duration, "time", "--duration", sim_cfg.duration)
     dt = quantity(step, "time", "--step", sim_cfg.time_step)
     pert = sim_cfg.perturbation if perturbation is None else perturbation
@@ -43,14 +45,15 @@ def simulate(
                                    progress=lambda f: bar.update(task, completed=f))
         steady = core.steady_report(case, wob_n, omega)
     except ValueError as exc:
-        console.print(f"[red]error:[/red] {exc}")
-        raise typer.Exit(2)
-    out.mkdir(parents=True, exist_ok=True)
+        error(str(exc))
+    output_folder(out)
     from ..plots import plot_time_series
 
     title = f"{sc.name}: {wob_n / 1e3:.0f} kN, {omega:.1f} rad/s ({omega * 60 / (2 * math.pi):.0f} rpm), {case.lumping.value}"
     png = plot_time_series(result, out / "time_series.png", title)
-    result.to_frame().to_csv(out / "time_series.csv", index=False)
+    import pandas as pd
+
+    pd.DataFrame(csv_columns(result.to_frame().to_dict("series"))).to_csv(out / "time_series.csv", index=False)
     report = {
         "scenario": sc.name, "lumping": case.lumping.value, "wob_n": wob_n, "omega_rad_s": omega,
         "duration_s": dur, "dt_s": dt, "perturbation": pert,
@@ -60,11 +63,11 @@ def simulate(
     }
     (out / "summary.json").write_text(json.dumps(report, indent=2))
     if as_json:
-        typer.echo(json.dumps(report, indent=2))
+        typer.echo(json.dumps(json_record(report), indent=2))
         return
     c = Console()
     c.print(table(f"Simulated ({dur:g} s, indicators over the second half)", report["simulated"]))
     c.print(table("Closed-form steady state and linear stability", steady))
     for motion, values in report["string_frequencies"].items():
         c.print(table(f"First {motion} mode of the string", values))
-    c.print(f"wrote {png}, {out / 'time_series.csv'}, {out / 'summary.json'}")
+    c.print(escape(f"wrote {png}, {out / 'time_series.csv'}, {out / 'summary.json'}"))

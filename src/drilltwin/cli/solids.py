@@ -12,7 +12,7 @@ from rich.console import Console
 from rich.table import Table
 
 from ..units import to_unit
-from .common import console, cli, quantity, table
+from .common import cli, error, escape, json_record, quantity, table
 
 
 @cli.command("solids")
@@ -43,8 +43,7 @@ def solids_cmd(
         hist = solids_balance(t, rop_m_s, d, efficiency, q_dil, volume_m3, initial, washout=washout, porosity=porosity)
         per_m3 = float(dilution_m3(1.0, target))
     except ValueError as exc:
-        console.print(f"[red]error:[/red] {exc}")
-        raise typer.Exit(2) from exc
+        error(str(exc))
     over = np.flatnonzero(hist.fraction > target)
     report = {
         "drilled_solids_m3_h": q_ds * 3600, "retained_m3_h": (1 - efficiency) * q_ds * 3600,
@@ -57,13 +56,13 @@ def solids_cmd(
         "history": {"t_h": (t[::8] / 3600).tolist(), "fraction": hist.fraction[::8].tolist()},
     }
     if as_json:
-        typer.echo(json.dumps(report, indent=2))
+        typer.echo(json.dumps(json_record(report), indent=2))
         return
     c = Console()
     c.print(table("Drilled solids", {k: v for k, v in report.items() if k != "history"}))
     h = Table(title="Drilled-solids fraction in the active system")
-    h.add_column("t [h]", justify="right")
-    h.add_column("fraction [%]", justify="right")
+    h.add_column(escape("t [h]"), justify="right")
+    h.add_column(escape("fraction [%]"), justify="right")
     for th, f in zip(report["history"]["t_h"], report["history"]["fraction"], strict=True):
         h.add_row(f"{th:.1f}", f"{100 * f:.2f}")
     c.print(h)

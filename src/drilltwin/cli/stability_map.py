@@ -11,8 +11,10 @@ import typer
 from rich.console import Console
 
 from .. import app as core
+from ..display import amount
 from ..physics.drillstring import Lumping
-from .common import DEFAULT_SCENARIO, cli, console, load, progress, quantity, table
+from .common import DEFAULT_SCENARIO, cli, error, escape, json_record, load, progress, quantity, table
+from ..io.folders import output_folder
 
 
 @cli.command("stability-map")
@@ -42,9 +44,8 @@ def stability_map_cmd(
     w_lo, w_hi = (quantity(v, "force", f, 0) for v, f in ((wob_min, "--wob-min"), (wob_max, "--wob-max")))
     o_lo, o_hi = (quantity(v, "angular_speed", f, 0) for v, f in ((speed_min, "--speed-min"), (speed_max, "--speed-max")))
     if not (0 < w_lo < w_hi and 0 < o_lo < o_hi):
-        console.print(f"[red]error:[/red] need 0 < --wob-min < --wob-max and 0 < --speed-min < --speed-max "
-                      f"(got {w_lo:g}..{w_hi:g} N, {o_lo:g}..{o_hi:g} rad/s)")
-        raise typer.Exit(2)
+        error(f"need 0 < --wob-min < --wob-max and 0 < --speed-min < --speed-max (got {amount(w_lo, 'force')} .. "
+              f"{amount(w_hi, 'force')}, {amount(o_lo, 'angular_speed')} .. {amount(o_hi, 'angular_speed')})")
     mcase = MapCase(case.bit, case.string, case.options, quantity(duration, "time", "--duration", 0),
                     quantity(step, "time", "--step", 0))
     wobs = np.linspace(w_lo, w_hi, n_wob)
@@ -57,10 +58,9 @@ def stability_map_cmd(
         boundary_w = np.linspace(w_lo, w_hi, min(n_wob, 12))
         boundary = list(zip(boundary_w, stability_boundary(case.bit, case.string, boundary_w, case.options,
                                                            omega_range=(0.5 * o_lo, 1.5 * o_hi))))
-    except ValueError as exc:
-        console.print(f"[red]error:[/red] {exc}")
-        raise typer.Exit(2)
-    out.mkdir(parents=True, exist_ok=True)
+    except (ValueError, ConnectionError) as exc:
+        error(str(exc))
+    output_folder(out)
     from ..plots import plot_stability_map
 
     title = f"{sc.name}: regimes by simulation ({case.lumping.value})"
@@ -70,8 +70,8 @@ def stability_map_cmd(
                              "files": {"png": str(png), "html": str(html)}}
     (out / "stability_map.json").write_text(json.dumps(data))
     if as_json:
-        typer.echo(json.dumps(data))
+        typer.echo(json.dumps(json_record(data)))
         return
     counts = {name: int(np.sum(smap.regime == code)) for code, name in enumerate(REGIMES)}
     Console().print(table("Grid points per regime", counts))
-    Console().print(f"wrote {png}, {html}, {out / 'stability_map.json'}")
+    Console().print(escape(f"wrote {png}, {html}, {out / 'stability_map.json'}"))

@@ -15,7 +15,7 @@ import typer
 
 from ..config import ConfigError
 from ..plan.report import json_safe
-from .common import cli, console, table
+from .common import cli, console, error, json_record, table
 
 BY_HAND_SPEEDUP = 3.0
 """Default rig time per wall time when a driller drives by hand (a person has to keep up)."""
@@ -29,8 +29,8 @@ def _rows(result: dict) -> dict[str, object]:
     rows = {"driven by": result["driven_by"]["policy"] or "by hand", "ended": result["ended"],
             "time to depth (min)": num(m["time_to_depth_min"], ".1f"),
             "projected time to depth (min)": num(m["projected_time_to_depth_min"], ".1f"),
-            "drilled (m), mean ROP (m/h)": f"{m['drilled_m']:.2f}, {num(m['mean_rop_m_h'], '.1f')}",
-            "mean MSE / mean ε (MPa)": f"{num(m['mean_mse_mpa'], '.0f')} / {num(m['mean_epsilon_mpa'], '.0f')}",
+            "drilled (m)": m["drilled_m"], "mean ROP (m/h)": m["mean_rop_m_h"],
+            "mean MSE (MPa)": m["mean_mse_mpa"], "mean ε (MPa)": m["mean_epsilon_mpa"],
             "dysfunction (s, %)": f"{m['dysfunction_s']:.1f}, {num(m['dysfunction_percent'], '.1f')}",
             "envelope refusals": m["envelope_refusals"]}
     if kick is not None:
@@ -60,24 +60,22 @@ def train_cmd(
     try:
         scenario, training = load_training(scenario_file)
     except (ConfigError, FileNotFoundError) as exc:
-        console.print(f"[red]error:[/red] {exc}")
-        raise typer.Exit(2)
+        error(str(exc))
     options = DemoOptions(policy=None if by_hand else policy, speedup=speedup or (BY_HAND_SPEEDUP if by_hand else None),
                           port=port, out=out)
 
     def show(demo) -> None:
-        console.print(f"dashboard: {demo.url}  (log in as {demo.web_user} / {demo.web_password}"
-                      f"{'; take manual control to drive' if by_hand else ''}); {demo.policy_note}; "
+        console.print(f"dashboard: {demo.url}  (log in as {demo.web_user} / {demo.web_password} to view"
+                      f"{' and take manual control to drive' if by_hand else ''}); {demo.policy_note}; "
                       f"{demo.speedup:g}× real time, up to {training.time_limit / demo.speedup:.0f} s of wall time")
 
     try:
         with console.status(f"training run: {scenario.name} ..."):
             result = asyncio.run(run_training(scenario, training, options, on_start=show))
     except ValueError as exc:
-        console.print(f"[red]error:[/red] {exc}")
-        raise typer.Exit(2)
+        error(str(exc))
     if as_json:
-        typer.echo(json.dumps(json_safe({k: v for k, v in result.score.items() if k != "timeline"})))
+        typer.echo(json.dumps(json_record(json_safe({k: v for k, v in result.score.items() if k != "timeline"}))))
         return
     from rich.console import Console
 

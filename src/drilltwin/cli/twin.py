@@ -28,14 +28,20 @@ from typing import Optional
 import typer
 
 from ..plan.report import json_safe
-from .common import cli, console, load, progress, table
+from .common import Units, cli, console, escape, json_record, load, progress, quantity, said, table
+from ..io.folders import output_folder
 
 EXAMPLES = Path(__file__).resolve().parents[3] / "examples"
 DEMO_WELL = EXAMPLES / "demo_well.yaml"
 RPM = 60 / (2 * math.pi)
 FIRST_FRAME_TIMEOUT_S = 30.0
 WEB_PASSWORD_ENV = "DRILLTWIN_WEB_PASSWORD"
-"""serve: the dashboard user's password comes from this variable, else it is made and printed."""
+"""demo, serve: the dashboard user's password comes from this variable, else it is made and printed."""
+ANONYMOUS_VIEW = typer.Option(False, "--allow-anonymous-view", help="Let the dashboard show the rig without a "
+                                                                     "log-in (acting always needs one).")
+HOST_NAMES = typer.Option(None, "--host-name", metavar="NAME", help="A host name the dashboard answers to "
+                                                                   "besides 127.0.0.1 and localhost (e.g. behind a "
+                                                                   "tunnel); repeatable.")
 
 
 class Format(str, Enum):
@@ -47,7 +53,7 @@ class Format(str, Enum):
 
 
 def _fail(message: str, code: int = 2) -> typer.Exit:
-    console.print(f"[red]error:[/red] {message}")
+    console.print(f"[red]error:[/red] {escape(message)}")
     return typer.Exit(code)
 
 
@@ -76,6 +82,15 @@ async def _wait_for_frames(twin, stop: asyncio.Event, timeout_s: float = FIRST_F
         await asyncio.sleep(0.05)
 
 
+def _say_gaps(feed, said: int, emit) -> int:
+    """Say each feed gap after the first `said` (console; a feed_lost event for --json); the
+    number said."""
+    for gap in feed.gaps[said:]:
+        console.print(f"[yellow]WITS0 feed {feed.host}:{feed.port} lost:[/yellow] {escape(gap.reason)}; retrying")
+        emit({"event": "feed_lost", "feed": f"{feed.host}:{feed.port}", "reason": gap.reason, "lost_at": gap.lost_at})
+    return len(feed.gaps)
+
+
 def _summary_rows(summary: dict) -> dict[str, object]:
     rop = summary["mean_rop_m_s"]
     lat = summary["latency_p99_s"]
@@ -83,22 +98,22 @@ def _summary_rows(summary: dict) -> dict[str, object]:
     return {
         "well": summary["well"], "frames ingested": summary["frames"],
         "samples acknowledged by the store": summary["acknowledged_samples"],
-        "metres drilled": summary["metres_drilled"], "rig time (s)": summary["elapsed_s"],
-        "mean ROP (m/h)": "n/a" if rop is None else rop * 3600,
+        "drilled (m)": summary["metres_drilled"], "rig time (s)": summary["elapsed_s"],
+        "mean ROP (m/h)": None if rop is None else rop * 3600,
         "stick-slip time (s)": summary["stick_slip_s"],
         "set points accepted (written)": summary["accepted"], "set points refused": summary["refused"],
         "set-point changes": summary["changes"],
         "alarms": "; ".join(summary["alarms"]) or "none",
         "advisories raised": ", ".join(f"{code} ×{n}" for code, n in sorted(summary["advisories"].items())) or "none",
         "feed gaps": summary["feed_gaps"],
-        "latency p99, frame to set point written (ms)": "n/a" if lat is None else lat * 1e3,
-        "last ε estimate (MPa)": "n/a" if eps is None else eps / 1e6,
+        "latency p99, frame to set point written (ms)": None if lat is None else lat * 1e3,
+        "last ε estimate (MPa)": None if eps is None else eps / 1e6,
     }
 
 
 def _report(summary: dict, title: str, as_json: bool, extra: dict[str, object] | None = None) -> None:
     if as_json:
-        typer.echo(json.dumps(summary, default=str))
+        typer.echo(json.dumps(json_record(summary), default=str))
         return
     from rich.console import Console
 
@@ -149,7 +164,8 @@ async def _demo(scenario, options, duration: float) -> dict:
     try:
         side = demo.side
         console.print(table(f"drilltwin demo: {scenario.name}, {demo.speedup:g}× real time", {
-            "dashboard": f"{demo.url}  (log in as {demo.web_user} / {demo.web_password} to act)",
+            "dashboard": f"{demo.url}  (log in as {demo.web_user} / "
+                         f"{f'${WEB_PASSWORD_ENV}' if options.web_password else demo.web_password} to view and act)",
             "WITS0 feed": f"tcp://127.0.0.1:{side.wits_port}",
             "rig OPC UA": f"{side.endpoint}  (Basic256Sha256 SignAndEncrypt, user {demo.ua_user} / {demo.ua_password})",
             "auto-driller": demo.policy_note, "store": masked(demo.store_url), "well": demo.well,
@@ -162,7 +178,7 @@ async def _demo(scenario, options, duration: float) -> dict:
         if demo.twin.controller is not None:
             decision = await demo.engage("demo")
             if not decision.accepted:
-                console.print(f"[yellow]auto-driller not engaged:[/yellow] {'; '.join(decision.reasons)}")
+                console.print(f"[yellow]auto-driller not engaged:[/yellow] {escape('; '.join(decision.reasons))}")
         ended = await _drill(demo.twin, side, duration, stop)
     finally:
         await starting.__aexit__(None, None, None)
@@ -183,25 +199,28 @@ def demo_cmd(
     out: Path = typer.Option(Path("out/demo"), help="Folder for the store (twin.db) and the certificates."),
     store: Optional[str] = typer.Option(None, help="Store URL instead of out/twin.db, e.g. postgresql://..."),
     as_json: bool = typer.Option(False, "--json", help="Print the summary as JSON on stdout."),
+    allow_anonymous_view: bool = ANONYMOUS_VIEW,
+    host_name: Optional[list[str]] = HOST_NAMES,
 ) -> None:
     """Run the whole loop on this machine: virtual rig → WITS0 → twin → OPC UA → rig, with the dashboard."""
     from ..live import DemoOptions
 
     scenario = load(well)
     options = DemoOptions(policy=None if no_autodriller else policy, speedup=speedup, port=port, out=out,
-                          store_url=store)
+                          store_url=store, web_password=os.environ.get(WEB_PASSWORD_ENV) or None,
+                          anonymous_view=allow_anonymous_view, host_names=tuple(host_name or ()))
     summary = asyncio.run(_demo(scenario, options, duration))
     rig, plant, solver = summary["rig"], summary["plant"], summary["solver"] or {}
     _report(summary, f"drilltwin demo: {summary['ended']}", as_json, {
         "auto-driller": f"{summary['policy'] or 'none'}: {summary['policy_note']}",
-        "plant: hole drilled (m), mean ROP (m/h)": f"{plant['drilled_m']:.2f}, {plant['mean_rop_m_s'] * 3600:.1f}",
+        "plant: hole drilled (m)": plant["drilled_m"], "plant: mean ROP (m/h)": plant["mean_rop_m_s"] * 3600,
         "plant: stick-slip, share of on-bottom time": f"{plant['stuck_fraction_on_bottom']:.2%} "
                                                       f"({plant['stuck_s']:.1f} s of {plant['on_bottom_s']:.0f} s)",
         "NMPC solve p50 / p99 (ms)": (f"{solver['median_ms']:.1f} / {solver['p99_ms']:.1f}" if solver else "n/a"),
-        "rig active set point, engaged → end": f"{rig['initial_active_wob_n'] / 1e3:.1f} → "
-                                              f"{rig['final_active_wob_n'] / 1e3:.1f} kN, "
-                                              f"{rig['initial_active_rotary_speed_rad_s'] * RPM:.0f} → "
-                                              f"{rig['final_active_rotary_speed_rad_s'] * RPM:.0f} rpm",
+        "rig active set point, engaged → end": " → ".join(
+            f"{said(rig[f'{when}_active_wob_n'], 'N', 'kN', '.4g')}, "
+            f"{said(rig[f'{when}_active_rotary_speed_rad_s'], 'rad/s', 'rpm', '.3g')}"
+            for when in ("initial", "final")),
         "dashboard (stopped)": summary["dashboard"], "store": summary["store"]})
 
 
@@ -229,7 +248,8 @@ def _certificates_in(folder: Path):
 
 async def _serve(scenario, wits: tuple[str, int], opcua: Optional[str], user: Optional[str], password: Optional[str],
                  certs_dir: Optional[Path], name: str, store_url: str, port: Optional[int], engage: bool,
-                 duration: Optional[float], as_json: bool, policy: str = "nmpc") -> dict:
+                 duration: Optional[float], as_json: bool, policy: str = "nmpc", anonymous_view: bool = False,
+                 host_names: tuple[str, ...] = ()) -> dict:
     from ..app import build_case
     from ..control.envelope import EnvelopeLimits
     from ..io.store import open_store
@@ -246,7 +266,7 @@ async def _serve(scenario, wits: tuple[str, int], opcua: Optional[str], user: Op
 
     def emit(event: dict) -> None:
         if as_json:
-            typer.echo(json.dumps(event, default=str), nl=True)
+            typer.echo(json.dumps(json_record(event), default=str), nl=True)
 
     store = open_store(store_url)
     try:
@@ -263,7 +283,7 @@ async def _serve(scenario, wits: tuple[str, int], opcua: Optional[str], user: Op
                 raise _fail(f"OPC UA connection to {opcua} as {user!r} refused: {type(exc).__name__}: {exc}", 3)
             setup = live_setup(scenario)
             controller, note = rate_checked(make_policy(policy, setup), setup, await client.surface_rate_hz())
-            console.print(f"auto-driller: {note}")
+            console.print(f"auto-driller: {escape(note)}")
         hub = TwinHub()
         twin = Twin(scenario, store, hub, TwinSettings(name, control_period_s=timing["control_period_s"]),
                     rig=client, controller=controller, limits=limits,
@@ -283,22 +303,24 @@ async def _serve(scenario, wits: tuple[str, int], opcua: Optional[str], user: Op
             web_password = given or secrets.token_urlsafe(12)
             try:
                 web = WebServer(create_app(hub, Authenticator(AuthConfig(users={"driller": hash_password(
-                    web_password)}))), port)
+                    web_password)}, anonymous_read=anonymous_view)), host_names), port)
             except ValueError as exc:
                 raise _fail(str(exc))
             url = await web.start()
             shown = f"from ${WEB_PASSWORD_ENV}" if given else web_password
-            console.print(f"dashboard on {url} (log in as driller, password {shown}, to act)")
+            console.print(f"dashboard on {url} (log in as driller, password {shown}, to "
+                          f"{'act' if anonymous_view else 'view and act'})")
         feed = Wits0Client(*wits, backoff_initial_s=0.5, idle_timeout_s=30.0)
         async with running(twin, feed):
             if engage:
                 await _wait_for_frames(twin, stop)
                 decision = await twin.engage("serve --engage")
                 if not decision.accepted:
-                    console.print(f"[yellow]auto-driller not engaged:[/yellow] {'; '.join(decision.reasons)}")
-            t0 = time.monotonic()
+                    console.print(f"[yellow]auto-driller not engaged:[/yellow] {escape('; '.join(decision.reasons))}")
+            t0, said = time.monotonic(), 0
             while not stop.is_set() and (duration is None or time.monotonic() - t0 < duration):
                 await _pause(stop, 0.5)
+                said = _say_gaps(feed, said, emit)
         return twin.summary().to_dict()
     finally:
         if web is not None:
@@ -329,6 +351,8 @@ def serve_cmd(
                                                                  "until interrupted)."),
     as_json: bool = typer.Option(False, "--json", help="JSON lines on stdout: started, every flush (acknowledged "
                                                        "samples), the summary."),
+    allow_anonymous_view: bool = ANONYMOUS_VIEW,
+    host_name: Optional[list[str]] = HOST_NAMES,
 ) -> None:
     """Run the twin against a live WITS0 feed; with --opcua, write set points through the envelope."""
     scenario = load(well)
@@ -342,12 +366,12 @@ def serve_cmd(
     if engage and opcua is None:
         raise _fail("--engage needs --opcua: there is no rig to write to")
     if store is None:
-        out.mkdir(parents=True, exist_ok=True)
+        output_folder(out)
     summary = asyncio.run(_serve(scenario, _host_port(wits), opcua, user, password, certs, name or scenario.name,
                                  _store_url(store, out), None if no_web else port, engage, duration, as_json,
-                                 policy))
+                                 policy, allow_anonymous_view, tuple(host_name or ())))
     if as_json:
-        typer.echo(json.dumps({"event": "summary"} | summary, default=str))
+        typer.echo(json.dumps(json_record({"event": "summary"} | summary), default=str))
     else:
         _report(summary, f"drilltwin serve: {summary['well']}", False)
 
@@ -374,31 +398,30 @@ def replay_cmd(
 ) -> None:
     """Replay a recorded well through the twin: rig states, MSE and ROP tracks, rock strength, a plot."""
     from ..twin.replay import run_replay
-    from ..units import parse_quantity
 
     scenario = None if well is None else load(well)
+    bit_size_m = quantity(bit_size, "length", "--bit-size", None)
     try:
-        bit_size_m = None if bit_size is None else parse_quantity(bit_size, "length", "--bit-size")
-        with console.status(f"replaying {file.name} ..."):
+        with console.status(f"replaying {escape(file.name)} ..."):
             result = run_replay(file, out, fmt=format.value, pace=pace, scenario=scenario, store_url=store,
-                                window_m=window, csv_preset=csv_preset, channels=channels, bit_size_m=bit_size_m)
+                                window_m=window, csv_preset=csv_preset, channels=channels, bit_size_m=bit_size_m,
+                                units=Units.system)
     except (ValueError, FileNotFoundError) as exc:
         raise _fail(str(exc))
     d = result.to_dict()
     if as_json:
-        typer.echo(json.dumps(json_safe(d), default=str))
+        typer.echo(json.dumps(json_record(json_safe(d)), default=str))
         return
     rock = [w for w in result.rock if w.consistent]
     _report(d["summary"], f"drilltwin replay: {file.name}", False, {
-        "depth interval (m)": "n/a" if result.depth_range_m is None else
-        f"{result.depth_range_m[0]:.1f} .. {result.depth_range_m[1]:.1f}",
+        "depth interval (m)": None if result.depth_range_m is None else tuple(result.depth_range_m),
         "E–S windows (consistent / all)": f"{len(rock)} / {len(result.rock)}",
         "tracks": str(result.tracks_csv), "plot": str(result.plot_png), "wall time (s)": result.wall_s})
     from rich.console import Console
 
     Console().print(table(f"rig states: {file.name}", _rig_state_rows(result.rig_states)))
     for note in result.notes:
-        console.print(f"note: {note}")
+        console.print(f"note: {escape(note)}")
 
 
 def _rig_state_rows(states: dict) -> dict[str, object]:
@@ -418,7 +441,8 @@ def _rig_state_rows(states: dict) -> dict[str, object]:
                 rows[f"{label}: median (p10-p90) (min)"] = (f"{st['median_s'] / 60:.1f} "
                                                            f"({st['p10_s'] / 60:.1f}-{st['p90_s'] / 60:.1f})")
         return rows
-    rows = {RigState[name.upper()].label: f"{v['rows']} rows, {v['metres']:.1f} m ({v['percent_rows']:.1f} % of rows)"
+    rows = {RigState[name.upper()].label: f"{v['rows']} rows, {said(v['metres'], 'm', 'm', '.1f')} "
+                                          f"({v['percent_rows']:.1f} % of rows)"
             for name, v in states["per_state"].items()}
-    return rows | {"basis": states["basis"], "drilled metres": states["drilling_m"],
+    return rows | {"basis": states["basis"], "drilled (m)": states["drilling_m"],
                    "gaps in the log (m)": states["gap_m"]}

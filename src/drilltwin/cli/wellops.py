@@ -11,16 +11,17 @@ from typing import Optional
 import numpy as np
 import typer
 from rich.console import Console
-from rich.table import Table
 
-from .common import DEFAULT_SCENARIO, cli, console, load, quantity, table
+from .common import DEFAULT_SCENARIO, cli, console, error, escape, grid, json_record, load, quantity, said, table
+from ..io.folders import output_folder
 
 G0 = 9.80665
+KICK_TARGET_M3 = 1.5
+"""The kick study's target: every influx detected before this pit gain [m³]."""
 
 
 def _fail(message: str) -> None:
-    console.print(f"[red]error:[/red] {message}")
-    raise typer.Exit(2)
+    error(message)
 
 
 def _interval(text: Optional[str], field: str) -> Optional[tuple[float, float]]:
@@ -117,13 +118,13 @@ def pore_pressure_cmd(
         if as_json:
             typer.echo(json.dumps({"source": str(file) if file else "synthetic", "refused": message}))
             return
-        console.print(f"pore pressure [yellow]refused[/yellow]: {message}; no estimate is given")
+        console.print(f"pore pressure [yellow]refused[/yellow]: {escape(message)}; no estimate is given")
         return
     mud_kg_m3 = np.interp(profile.depth_m, z, np.asarray(mud, float))
     flags = _balance(profile, mud_kg_m3, rows)
     inconsistent = np.array([f is not None and f.startswith("inconsistent") for f in flags])
     shown = replace(profile, pore_pa=np.where(inconsistent, np.nan, profile.pore_pa))
-    plot.parent.mkdir(parents=True, exist_ok=True)
+    output_folder(plot.parent)
     plot_pore_pressure(shown, mud_kg_m3 / 1000.0, plot, f"{source}: pore pressure by Eaton from dc"
                        + (f" ({int(inconsistent.sum())} bins inconsistent, not shown)" if inconsistent.any() else ""))
     p = shown
@@ -146,10 +147,10 @@ def pore_pressure_cmd(
     if window_out is not None:
         window_out.write_text(json.dumps({k: data[k] for k in ("depth_m", "pore_pa", "frac_pa")}))
     if as_json:
-        typer.echo(json.dumps(data))
+        typer.echo(json.dumps(json_record(data)))
         return
     Console().print(table("Pore pressure", {
-        "source": source, "normal interval (m)": f"{p.trend.top_m:.0f}..{p.trend.base_m:.0f}",
+        "source": source, "normal interval (m)": (p.trend.top_m, p.trend.base_m),
         "max pore pressure (sg)": float(np.nanmax(_sg(p.pore_pa, p.depth_m))),
         "at depth (m)": float(p.depth_m[int(np.nanargmax(_sg(p.pore_pa, p.depth_m)))]),
         "bins inconsistent (not shown)": int(inconsistent.sum()),
@@ -318,10 +319,10 @@ def trip_envelope_cmd(
                      "peak_surge_pulse_stand_pa": float(max(cmp.stand_pressure_pa.max(), 0.0))},
         "plot": str(plot),
     }
-    plot.parent.mkdir(parents=True, exist_ok=True)
+    output_folder(plot.parent)
     plot_trip_envelope(data, plot, f"{sc.name}: trip envelope, margin {m:g} kg/m³")
     if as_json:
-        typer.echo(json.dumps(data))
+        typer.echo(json.dumps(json_record(data)))
         return
     t = data["trip_out"]
     Console().print(table("Trip envelope (bit at total depth)", {
@@ -370,24 +371,24 @@ def kick_study_cmd(
             "naive_pit_alarms_per_24h": st.naive_false_alarms_per_day,
             "connections_per_24h": st.connections * 24.0 / st.normal_hours,
             "all_detected": all(x["detected"] == x["runs"] for x in rows),
-            "target_volume_met": worst < 1.5, "target_false_alarms_met": st.false_alarms_per_day < 1.0}
+            "target_volume_met": worst < KICK_TARGET_M3, "target_false_alarms_met": st.false_alarms_per_day < 1.0}
     if as_json:
-        typer.echo(json.dumps(data))
+        typer.echo(json.dumps(json_record(data)))
         return
-    tab = Table(title="Kick detection: delay and volume at detection")
-    for col in ("influx [L/min]", "detected", "median delay (s)", "max delay (s)", "median volume (m³)", "max volume (m³)"):
-        tab.add_column(col, justify="right")
-    fmt = lambda x, f: "-" if x is None else format(x, f)  # noqa: E731
-    for x in rows:
-        tab.add_row(f"{x['rate_l_min']:g}", f"{x['detected']}/{x['runs']}", fmt(x["median_delay_s"], ".0f"),
-                    fmt(x["max_delay_s"], ".0f"), fmt(x["median_volume_m3"], ".2f"), fmt(x["max_volume_m3"], ".2f"))
-    Console().print(tab)
+    def fmt(spec):
+        return lambda x: "-" if x is None else format(x, spec)
+
+    Console().print(grid("Kick detection: delay and volume at detection", {
+        "influx (L/min)": fmt(".6g"), "detected": None, "median delay (s)": fmt(".0f"), "max delay (s)": fmt(".0f"),
+        "median volume (m³)": fmt(".3g"), "max volume (m³)": fmt(".3g")},
+        [(x["rate_l_min"], f"{x['detected']}/{x['runs']}", x["median_delay_s"], x["max_delay_s"],
+          x["median_volume_m3"], x["max_volume_m3"]) for x in rows]))
     Console().print(table("False alarms", {
         "hours observed": st.observed_hours, "detector false alarms": st.false_alarms,
         "detector false alarms per 24 h": st.false_alarms_per_day,
         "naive pit-gain alarms per 24 h": st.naive_false_alarms_per_day,
         "connections per 24 h": data["connections_per_24h"],
-        "every gain detected below 1.5 m³": data["target_volume_met"],
+        f"every gain detected below {said(KICK_TARGET_M3, 'm**3', 'm³')}": data["target_volume_met"],
         "fewer than 1 false alarm per 24 h": data["target_false_alarms_met"]}))
 
 
@@ -444,13 +445,13 @@ def mpd_demo_cmd(
                  "final_overbalance_bar": float((kick.bottomhole_pa[-1] - kick_zone.pore_pa) / 1e5)},
         "plot": str(plot),
     }
-    plot.parent.mkdir(parents=True, exist_ok=True)
+    output_folder(plot.parent)
     plot_mpd(conn, fixed, kick, target, kick_zone.pore_pa, plot, f"{sc.name}: MPD choke control")
     if as_json:
-        typer.echo(json.dumps(data))
+        typer.echo(json.dumps(json_record(data)))
         return
     Console().print(table("MPD demo", {
-        "BHP target (bar)": target / 1e5, "connection: BHP deviation (bar)": f"{dev.min():+.2f} .. {dev.max():+.2f}",
+        "BHP target (bar)": target / 1e5, "connection: BHP deviation (bar)": (float(dev.min()), float(dev.max())),
         "fixed choke: worst deviation (bar)": data["connection"]["fixed_choke_min_deviation_bar"],
         "kick: influx volume (m³)": data["kick"]["influx_volume_m3"],
         "kick: influx below 5 % of peak after (s)": data["kick"]["controlled_after_s"],

@@ -8,7 +8,9 @@ from importlib import resources
 import yaml
 from pydantic import Field, ValidationInfo, field_validator
 
-from drilltwin.config.types import ConfigModel, Density, Length, LinearWeight, Pressure, with_field_unit
+from drilltwin.config.types import (
+    ConfigModel, MaterialDensity, Modulus, TubeDiameter, TubeWeight, YieldStrength, with_field_unit,
+)
 from drilltwin.physics.drillstring import SectionKind
 
 __all__ = ["Catalogue", "Material", "Tubular", "catalogue", "check_id_below_od"]
@@ -26,22 +28,22 @@ def check_id_below_od(id_m: float | None, info: ValidationInfo) -> float | None:
 class Material(ConfigModel):
     """Elastic constants and density of a tubular's material."""
 
-    youngs_modulus: Pressure = Field(description="Young's modulus E [Pa], > 0 (steel 206.8 GPa)")
-    shear_modulus: Pressure = Field(description="Shear modulus G [Pa], > 0 (steel 79.3 GPa)")
-    density: Density = Field(description="Density ρ [kg/m³], > 0 (steel 7850 kg/m³)")
+    youngs_modulus: Modulus = Field(description="Young's modulus E [Pa] (steel 206.8 GPa)")
+    shear_modulus: Modulus = Field(description="Shear modulus G [Pa] (steel 79.3 GPa)")
+    density: MaterialDensity = Field(description="Density ρ [kg/m³] (steel 7850 kg/m³)")
 
 
 class Tubular(ConfigModel):
     """One catalogue item: a drill collar, heavy-weight pipe or drill pipe size."""
 
-    name: str = Field(min_length=1, description="Catalogue name, e.g. 'DP 5 19.5 S-135'")
+    name: str = Field(min_length=1, max_length=100, description="Catalogue name, e.g. 'DP 5 19.5 S-135'")
     kind: SectionKind = Field(description="collar, hwdp or pipe")
-    od: Length = Field(description="Outer diameter [m], > 0")
-    id: Length = Field(description="Inner diameter [m], 0 < id < od")
-    nominal_weight: LinearWeight = Field(description="Nominal linear weight as linear mass [kg/m], > 0")
+    od: TubeDiameter = Field(description="Outer diameter [m]")
+    id: TubeDiameter = Field(description="Inner diameter [m], < od")
+    nominal_weight: TubeWeight = Field(description="Nominal linear weight as linear mass [kg/m]")
     material: Material
-    grade: str | None = Field(None, description="Steel grade, e.g. 'S-135' (pipe)")
-    yield_strength: Pressure | None = Field(None, description="Minimum yield strength [Pa], > 0 (pipe)")
+    grade: str | None = Field(None, max_length=20, description="Steel grade, e.g. 'S-135' (pipe)")
+    yield_strength: YieldStrength | None = Field(None, description="Minimum yield strength [Pa] (pipe)")
 
     _id_below_od = field_validator("id")(check_id_below_od)
 

@@ -9,7 +9,7 @@ from typing import NamedTuple
 import numpy as np
 from pydantic import Field, ValidationInfo, field_validator
 
-from drilltwin.config.types import ConfigModel, Length, NonNegativeLength, Pressure, PressureGradient
+from drilltwin.config.types import ConfigModel, Depth, DepthInterval, FormationGradient, RockStrength
 
 __all__ = ["Formation", "FormationArrays", "FormationLayer"]
 
@@ -17,15 +17,14 @@ __all__ = ["Formation", "FormationArrays", "FormationLayer"]
 class FormationLayer(ConfigModel):
     """A rock layer between two depths, with its bit-rock and strength parameters."""
 
-    name: str | None = Field(None, description="Layer name, e.g. 'shale'")
-    top: NonNegativeLength = Field(description="Top depth [m], >= 0")
-    base: Length = Field(description="Base depth [m], > top")
-    epsilon: Pressure = Field(description="Intrinsic specific energy ε [Pa], > 0")
-    sigma: Pressure = Field(description="Bit-rock contact strength σ [Pa], > 0")
-    ucs: Pressure = Field(description="Unconfined compressive strength [Pa], > 0")
-    ccs: Pressure | None = Field(None, description="Confined compressive strength [Pa], > 0")
-    pore_pressure_gradient: PressureGradient | None = Field(None, description="Pore-pressure gradient "
-                                                                              "[Pa/m], > 0")
+    name: str | None = Field(None, max_length=200, description="Layer name, e.g. 'shale'")
+    top: Depth = Field(description="Top depth [m]")
+    base: DepthInterval = Field(description="Base depth [m], > top")
+    epsilon: RockStrength = Field(description="Intrinsic specific energy ε [Pa]")
+    sigma: RockStrength = Field(description="Bit-rock contact strength σ [Pa]")
+    ucs: RockStrength = Field(description="Unconfined compressive strength [Pa]")
+    ccs: RockStrength | None = Field(None, description="Confined compressive strength [Pa]")
+    pore_pressure_gradient: FormationGradient | None = Field(None, description="Pore-pressure gradient [Pa/m]")
 
     @field_validator("base")
     @classmethod
@@ -54,8 +53,9 @@ def _label(layers: list[FormationLayer], i: int) -> str:
 class Formation(ConfigModel):
     """Contiguous rock layers from the top down."""
 
-    layers: list[FormationLayer] = Field(min_length=1, description="Layers from the top down, each top "
-                                                                    "equal to the base above")
+    layers: list[FormationLayer] = Field(min_length=1, max_length=10_000, description="Layers from the top "
+                                                                                       "down, each top equal to "
+                                                                                       "the base above")
 
     @field_validator("layers")
     @classmethod

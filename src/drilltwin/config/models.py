@@ -12,8 +12,9 @@ from pydantic import Field, ValidationInfo, field_validator, model_validator
 from drilltwin.config.catalogue import Tubular, catalogue, check_id_below_od
 from drilltwin.config.formation import Formation
 from drilltwin.config.types import (
-    AngularAcceleration, AngularSpeed, ConfigModel, Density, Force, ForceRate, Length, LinearWeight,
-    NonNegativeForce, NonNegativeLength, NonNegativePressure, Pressure, Time, Torque, Viscosity, with_field_unit,
+    IN, AngularAcceleration, BitRadius, ConfigModel, Depth, DepthInterval, Duration, ForceRate, HoleDiameter, HookLoad,
+    Modulus, MudDensity, NonNegativeWob, PlasticViscosity, RotarySpeed, SurfaceTorque, TimeStep, TubeDiameter,
+    TubeWeight, WearFlat, Wob, YieldPoint, with_field_unit,
 )
 from drilltwin.physics.bit_rock import BitRock
 from drilltwin.physics.drillstring import Lumping, LumpedString, Section, SectionKind, lump_string
@@ -27,27 +28,30 @@ __all__ = [
 class RollerConeConfig(ConfigModel):
     """Constants of Maurer's roller-cone ROP model."""
 
-    k: float = Field(gt=0, description="Maurer's dimensionless drillability constant K [-], > 0")
-    threshold_wob: NonNegativeForce = Field(description="Threshold WOB below which the bit does not "
-                                                        "drill [N], >= 0")
+    k: float = Field(strict=True, gt=0, le=1e3,
+                     description="Maurer's dimensionless drillability constant K [-], 0 < K <= 1000")
+    threshold_wob: NonNegativeWob = Field(description="Threshold WOB below which the bit does not drill [N]")
 
 
 class BitConfig(ConfigModel):
     """A drag (PDC) bit in the Detournay model; give its diameter or its radius."""
 
-    diameter: Length | None = Field(None, description="Bit diameter [m], > 0 and <= hole size")
-    radius: Length | None = Field(None, description="Bit radius a [m], > 0 and <= hole size / 2")
-    blades: int = Field(ge=1, description="Number of blades n [-], >= 1")
-    wear_flat: NonNegativeLength = Field(description="Total wear-flat length l [m], >= 0")
-    xi: float = Field(gt=0, le=2, description="Inclination of the cutting force ξ [-], 0 < ξ <= 2")
-    gamma: float = Field(gt=0, le=2, description="Cutter orientation coefficient γ [-], 0 < γ <= 2")
-    mu: float = Field(ge=0, le=2, description="Bit-rock friction coefficient μ [-], 0 <= μ <= 2")
+    diameter: HoleDiameter | None = Field(None, description="Bit diameter [m], <= hole size")
+    radius: BitRadius | None = Field(None, description="Bit radius a [m], >= 1.5 in and <= hole size / 2")
+    blades: int = Field(ge=1, le=20, strict=True, description="Number of blades n [-], an integer 1..20")
+    wear_flat: WearFlat = Field(description="Total wear-flat length l [m]")
+    xi: float = Field(strict=True, gt=0, le=2, description="Inclination of the cutting force ξ [-], 0 < ξ <= 2")
+    gamma: float = Field(strict=True, gt=0, le=2, description="Cutter orientation coefficient γ [-], 0 < γ <= 2")
+    mu: float = Field(strict=True, ge=0, le=2, description="Bit-rock friction coefficient μ [-], 0 <= μ <= 2")
     roller_cone: RollerConeConfig | None = Field(None, description="Maurer constants, for roller-cone ROP")
 
     @model_validator(mode="after")
     def _one_size(self) -> BitConfig:
         if (self.diameter is None) == (self.radius is None):
             raise ValueError("give exactly one of diameter or radius")
+        if self.diameter_m < 3 * IN:
+            raise ValueError(f"bit diameter {with_field_unit(self.diameter_m, 'm', 'in')} is below 3 in; "
+                             "valid range: 3 in <= bit diameter <= hole size")
         return self
 
     @property
@@ -70,15 +74,15 @@ class StringSectionConfig(ConfigModel):
     """One uniform section: a catalogue item, or explicit kind, od, id and nominal weight
     (steel assumed). E and G may be overridden for this section."""
 
-    length: Length = Field(description="Section length [m], > 0")
-    item: str | None = Field(None, description="Name of a tubular catalogue item")
+    length: DepthInterval = Field(description="Section length [m]")
+    item: str | None = Field(None, max_length=100, description="Name of a tubular catalogue item")
     kind: SectionKind | None = Field(None, description="collar, hwdp or pipe (explicit section)")
-    od: Length | None = Field(None, description="Outer diameter [m], > 0 (explicit section)")
-    id: Length | None = Field(None, description="Inner diameter [m], 0 < id < od (explicit section)")
-    nominal_weight: LinearWeight | None = Field(None, description="Nominal linear weight as linear "
-                                                                  "mass [kg/m], > 0 (explicit section)")
-    youngs_modulus: Pressure | None = Field(None, description="Young's modulus E override [Pa], > 0")
-    shear_modulus: Pressure | None = Field(None, description="Shear modulus G override [Pa], > 0")
+    od: TubeDiameter | None = Field(None, description="Outer diameter [m] (explicit section)")
+    id: TubeDiameter | None = Field(None, description="Inner diameter [m], < od (explicit section)")
+    nominal_weight: TubeWeight | None = Field(None, description="Nominal linear weight as linear mass [kg/m] "
+                                                                "(explicit section)")
+    youngs_modulus: Modulus | None = Field(None, description="Young's modulus E override [Pa]")
+    shear_modulus: Modulus | None = Field(None, description="Shear modulus G override [Pa]")
 
     _id_below_od = field_validator("id")(check_id_below_od)
 
@@ -124,12 +128,13 @@ class StringSectionConfig(ConfigModel):
 class DrillStringConfig(ConfigModel):
     """The string, sections listed from the bit upward, and how it is lumped."""
 
-    sections: list[StringSectionConfig] = Field(min_length=1, description="Sections from the bit upward")
-    damping_ratio: float = Field(ge=0, lt=1, description="Structural damping ratio ζ [-], 0 <= ζ < 1")
+    sections: list[StringSectionConfig] = Field(min_length=1, max_length=100, description="Sections from the "
+                                                                                       "bit upward")
+    damping_ratio: float = Field(strict=True, ge=0, lt=1, description="Structural damping ratio ζ [-], 0 <= ζ < 1")
     lumping: Lumping = Field(Lumping.BHA_THIRD_PIPE, description="Inertia at the bit: 'bha' or "
                                                                  "'bha+third-pipe' (default)")
-    youngs_modulus: Pressure | None = Field(None, description="Young's modulus E for all sections [Pa], > 0")
-    shear_modulus: Pressure | None = Field(None, description="Shear modulus G for all sections [Pa], > 0")
+    youngs_modulus: Modulus | None = Field(None, description="Young's modulus E for all sections [Pa]")
+    shear_modulus: Modulus | None = Field(None, description="Shear modulus G for all sections [Pa]")
 
     @property
     def length_m(self) -> float:
@@ -148,12 +153,14 @@ class DrillStringConfig(ConfigModel):
 class MudConfig(ConfigModel):
     """Drilling fluid: density and Bingham (PV, YP) and/or power-law (n, K) rheology."""
 
-    density: Density = Field(description="Mud density [kg/m³], > 0")
-    plastic_viscosity: Viscosity | None = Field(None, description="Bingham plastic viscosity [Pa·s], > 0")
-    yield_point: NonNegativePressure | None = Field(None, description="Bingham yield point [Pa], >= 0")
-    flow_index: float | None = Field(None, gt=0, le=1, description="Power-law flow index n [-], 0 < n <= 1")
-    consistency_index: float | None = Field(None, gt=0, description="Power-law consistency index K "
-                                                                    "[Pa·sⁿ], > 0 (a number, SI)")
+    density: MudDensity = Field(description="Mud density [kg/m³]")
+    plastic_viscosity: PlasticViscosity | None = Field(None, description="Bingham plastic viscosity [Pa·s]")
+    yield_point: YieldPoint | None = Field(None, description="Bingham yield point [Pa]")
+    flow_index: float | None = Field(None, strict=True, ge=0.05, le=1,
+                                     description="Power-law flow index n [-], 0.05 <= n <= 1")
+    consistency_index: float | None = Field(None, strict=True, ge=1e-4, le=100,
+                                            description="Power-law consistency index K [Pa·sⁿ], 1e-4 <= K <= 100 "
+                                                        "(a number, SI)")
 
     @model_validator(mode="after")
     def _complete_models(self) -> MudConfig:
@@ -176,11 +183,12 @@ class SurveyConfig(ConfigModel):
     string-hole friction factor of the soft-string torque-and-drag model
     (drilltwin.physics.torque_drag; azimuth is taken constant: the model needs the inclination)."""
 
-    md: list[NonNegativeLength] = Field(min_length=2, description="Measured depth of each station [m], "
-                                                                  "from 0 (surface), strictly increasing")
-    tvd: list[NonNegativeLength] = Field(min_length=2, description="True vertical depth of each station [m], "
-                                                                   "from 0; |ΔTVD| <= ΔMD")
-    friction_factor: float = Field(ge=0, le=1, description="Johancsik string-hole friction factor μ [-], 0..1")
+    md: list[Depth] = Field(min_length=2, max_length=10_000, description="Measured depth of each station [m], "
+                                                                         "from 0 (surface), strictly increasing")
+    tvd: list[Depth] = Field(min_length=2, max_length=10_000, description="True vertical depth of each station "
+                                                                          "[m], from 0; |ΔTVD| <= ΔMD")
+    friction_factor: float = Field(strict=True, ge=0, le=1,
+                                   description="Johancsik string-hole friction factor μ [-], 0..1")
 
     @model_validator(mode="after")
     def _a_path_from_surface(self) -> SurveyConfig:
@@ -200,8 +208,8 @@ class SurveyConfig(ConfigModel):
 class WellConfig(ConfigModel):
     """The well section being drilled."""
 
-    depth: Length = Field(description="Planned total depth of the section [m], > 0")
-    hole_size: Length = Field(description="Hole (bit) size [m], > 0")
+    depth: DepthInterval = Field(description="Planned total depth of the section [m]")
+    hole_size: HoleDiameter = Field(description="Hole (bit) size [m]")
     mud: MudConfig
     survey: SurveyConfig | None = Field(None, description="Well path and friction factor (none: a vertical "
                                                           "well, no string friction)")
@@ -229,18 +237,18 @@ class RigLimits(ConfigModel):
     from here. The ramps bound how fast a set point may change; min_wob and min_rotary_speed
     are the floor of the auto-driller's operating range (below them it does not drill)."""
 
-    max_hook_load: Force = Field(description="Maximum hook load [N], > 0")
-    max_wob: Force = Field(description="Maximum weight on bit [N], > 0")
-    max_rotary_speed: AngularSpeed = Field(description="Maximum surface rotary speed [rad/s], > 0")
-    max_torque: Torque = Field(description="Maximum surface torque [N·m], > 0")
+    max_hook_load: HookLoad = Field(description="Maximum hook load [N]")
+    max_wob: Wob = Field(description="Maximum weight on bit [N]")
+    max_rotary_speed: RotarySpeed = Field(description="Maximum surface rotary speed [rad/s]")
+    max_torque: SurfaceTorque = Field(description="Maximum surface torque [N·m]")
     wob_ramp: ForceRate = Field(20e3, description="Fastest change of the WOB set point [N/s], "
                                                   "0 < ramp <= 1 MN/s (default 20 kN/s)")
     rotary_ramp: AngularAcceleration = Field(2.0, description="Fastest change of the rotary-speed set point "
                                                               "[rad/s²], 0 < ramp <= 100 rad/s² (default 2 "
                                                               "rad/s², 19 rpm/s)")
-    min_wob: Force = Field(50e3, description="Lowest WOB the auto-driller sets [N], 0 < min_wob < max_wob "
-                                             "(default 50 kN)")
-    min_rotary_speed: AngularSpeed = Field(5.0, description="Lowest rotary speed the auto-driller sets "
+    min_wob: Wob = Field(50e3, description="Lowest WOB the auto-driller sets [N], 0 < min_wob < max_wob "
+                                           "(default 50 kN)")
+    min_rotary_speed: RotarySpeed = Field(5.0, description="Lowest rotary speed the auto-driller sets "
                                                             "[rad/s], 0 < min < max_rotary_speed "
                                                             "(default 5 rad/s, 48 rpm)")
 
@@ -276,14 +284,13 @@ class RigLimits(ConfigModel):
 class SimulationConfig(ConfigModel):
     """Set point and time grid of a simulation run."""
 
-    wob: Force = Field(description="Surface weight-on-bit set point W0 [N], > 0 and <= rig max_wob")
-    rotary_speed: AngularSpeed = Field(description="Rotary speed set point Ω0 [rad/s], > 0 and <= rig "
-                                                   "max_rotary_speed")
-    duration: Time = Field(description="Simulated time [s], > 0")
-    time_step: Time = Field(1e-3, description="Integration step [s], 0 < step < duration")
-    start_depth: NonNegativeLength = Field(description="Bit depth at the start [m], 0 <= depth <= well depth")
-    perturbation: float = Field(0.0, ge=0, lt=1, description="Initial perturbation as a fraction of the "
-                                                             "bit speed [-], 0 <= p < 1")
+    wob: Wob = Field(description="Surface weight-on-bit set point W0 [N], <= rig max_wob")
+    rotary_speed: RotarySpeed = Field(description="Rotary speed set point Ω0 [rad/s], <= rig max_rotary_speed")
+    duration: Duration = Field(description="Simulated time [s]")
+    time_step: TimeStep = Field(1e-3, description="Integration step [s], < duration")
+    start_depth: Depth = Field(description="Bit depth at the start [m], <= well depth")
+    perturbation: float = Field(0.0, strict=True, ge=0, lt=1, description="Initial perturbation as a fraction of the "
+                                                                          "bit speed [-], 0 <= p < 1")
 
     @model_validator(mode="after")
     def _step_below_duration(self) -> SimulationConfig:
@@ -295,7 +302,7 @@ class SimulationConfig(ConfigModel):
 class Scenario(ConfigModel):
     """A complete drilling scenario: well, rig, bit, string, set point and formation."""
 
-    name: str = Field(min_length=1, description="Scenario name")
+    name: str = Field(min_length=1, max_length=200, description="Scenario name")
     well: WellConfig
     rig: RigLimits
     bit: BitConfig

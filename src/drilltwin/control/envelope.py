@@ -43,6 +43,7 @@ from dataclasses import dataclass
 from enum import Enum
 
 from ..config import Scenario
+from ..display import amount, distinct
 from ..io.channels import Frame
 from ..physics.bit_rock import cutting_torque, cutting_wob
 from ..sim.rgd_model import RGDOptions
@@ -62,6 +63,10 @@ class Command:
 
     wob_n: float
     rotary_speed_rad_s: float
+
+    def __str__(self) -> str:
+        """In drilling units, e.g. "WOB 150 kN, 143.2 rpm"."""
+        return f"WOB {amount(self.wob_n, 'force')}, {amount(self.rotary_speed_rad_s, 'angular_speed')}"
 
 
 class Status(str, Enum):
@@ -200,23 +205,24 @@ class SafetyEnvelope:
             return halted
         self._last_proposal = now
         wob, speed = proposal.wob_n, proposal.rotary_speed_rad_s
-        bad = [f"proposal {name} = {value!r}: must be a finite number > 0"
-               for name, value in (("WOB", wob), ("rotary speed", speed)) if not (math.isfinite(value) and value > 0)]
+        bad = [f"proposal {name} = {amount(value, kind) if math.isfinite(value) else value}: must be a finite "
+               "number > 0" for name, value, kind in (("WOB", wob, "force"), ("rotary speed", speed, "angular_speed"))
+               if not (math.isfinite(value) and value > 0)]
         if bad:
             return self._refuse(proposal, bad)
         dt = min(max(now - self._last_time, 0.0), self.limits.control_deadline_s)
         wob_bounds, refusals, beyond = self._wob_bounds(dt)
         if refusals:
             return self._refuse(proposal, refusals)
-        new_wob, wob_reasons = _inside(wob, "WOB", "N", wob_bounds)
-        new_speed, speed_reasons = _inside(speed, "rotary speed", "rad/s", self._speed_bounds(dt))
+        new_wob, wob_reasons = _inside(wob, "WOB", "force", wob_bounds)
+        new_speed, speed_reasons = _inside(speed, "rotary speed", "angular_speed", self._speed_bounds(dt))
         reasons = wob_reasons + speed_reasons
         moved_back = bool(beyond and wob_reasons) and not speed_reasons and all(r.startswith(beyond) for r in wob_reasons)
         if new_wob is None or new_speed is None or (reasons and not (self.clamp or moved_back)):
             return self._refuse(proposal, reasons)
         if moved_back and not self.clamp:      # as far back as the ramp (and the other bounds) allow
             new_wob = max(b[1] for b in wob_bounds)
-            reasons.append(f"moved back at the WOB ramp to {new_wob:.6g} N")
+            reasons.append(f"moved back at the WOB ramp to {amount(new_wob, 'force')}")
         new = Command(new_wob, new_speed)
         self._last, self._last_time = new, now
         if reasons:
@@ -304,9 +310,10 @@ class SafetyEnvelope:
         peak = self._peak_torque()
         torque_high = w_now + (lim.max_torque_nm - peak) / lim.torque_per_wob_m
         hook_low = w_now - (lim.max_hook_load_n - self._value("hook_load"))
-        torque = f"surface torque limit (peak {peak:.6g} N·m over {lim.torque_window_s:g} s)"
+        torque = (f"surface torque limit {amount(lim.max_torque_nm, 'torque')} (peak {amount(peak, 'torque')} over "
+                  f"{lim.torque_window_s:g} s)")
         bounds = [("rig WOB limit", 0.0, lim.max_wob_n),
-                  (f"WOB ramp {lim.wob_ramp_n_s:.6g} N/s over {dt:.3g} s", last - step, last + step),
+                  (f"WOB ramp {amount(lim.wob_ramp_n_s, 'force_rate')} over {dt:.3g} s", last - step, last + step),
                   (torque, -math.inf, max(torque_high, below)),
                   ("hook-load limit", min(hook_low, above), math.inf)]
         beyond = [label for label, out in ((torque, torque_high < below), ("hook-load limit", hook_low > above)) if out]
@@ -318,8 +325,8 @@ class SafetyEnvelope:
         elif speed > 0:
             doc = 2 * math.pi * rop / speed
         else:
-            return bounds, [f"founder point: depth of cut unknown (ROP {rop:.6g} m/s at rotary speed "
-                            f"{speed:.6g} rad/s)"], tuple(beyond)
+            return bounds, [f"founder point: depth of cut unknown (ROP {amount(rop, 'speed')} at rotary speed "
+                            f"{amount(speed, 'angular_speed')})"], tuple(beyond)
         ceiling = w_now + lim.wob_per_doc_n_m * (lim.founder_doc_per_rev_m - doc)
         founder = f"founder point (depth of cut {doc * 1e3:.4g} mm/rev, limit {lim.founder_doc_per_rev_m * 1e3:.4g} mm/rev)"
         bounds.append((founder, -math.inf, max(ceiling, below)))
@@ -331,21 +338,25 @@ class SafetyEnvelope:
         lim = self.limits
         last, step = self._last.rotary_speed_rad_s, lim.rotary_ramp_rad_s2 * dt
         return [("rig rotary-speed limit", 0.0, lim.max_rotary_speed_rad_s),
-                (f"rotary-speed ramp {lim.rotary_ramp_rad_s2:.6g} rad/s² over {dt:.3g} s", last - step, last + step)]
+                (f"rotary-speed ramp {amount(lim.rotary_ramp_rad_s2, 'angular_acceleration')} over {dt:.3g} s",
+                 last - step, last + step)]
 
 
-def _inside(value: float, what: str, unit: str,
+def _inside(value: float, what: str, kind: str,
             bounds: list[tuple[str, float, float]]) -> tuple[float | None, list[str]]:
     """(value moved inside every (limit, low, high) bound, or None if they leave nothing; the
-    reason for each bound the value is outside)."""
+    reason for each bound the value is outside, in kN or rpm (display.amount) with digits enough
+    to tell value and bound apart)."""
     reasons = []
     for limit, low, high in bounds:
-        if value > high + _SLACK * abs(high):
-            reasons.append(f"{limit}: {what} {value:.6g} {unit} above {high:.6g} {unit}")
-        elif value < low - _SLACK * abs(low):
-            reasons.append(f"{limit}: {what} {value:.6g} {unit} below {low:.6g} {unit}")
+        for side, bound, out in (("above", high, value > high + _SLACK * abs(high)),
+                                 ("below", low, value < low - _SLACK * abs(low))):
+            if out:
+                shown, limit_shown = distinct(value, bound, kind)
+                reasons.append(f"{limit}: {what} {shown} {side} {limit_shown}")
     low = max(b[1] for b in bounds)
     high = min(b[2] for b in bounds)
     if low > high + _SLACK * abs(high):
-        return None, reasons + [f"no {what} satisfies every limit: they leave [{low:.6g}, {high:.6g}] {unit}"]
+        low_shown, high_shown = distinct(low, high, kind)
+        return None, reasons + [f"no {what} satisfies every limit: they leave {low_shown} .. {high_shown}"]
     return min(max(value, low), high), reasons

@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..config.models import StringSectionConfig
+from ..config.types import MAX_DEPTH_M
 from ..physics._checks import require_between, require_finite, require_positive
 from ..physics.torque_drag import StringSections, buoyed_sections, friction_torque_nm
 
@@ -100,7 +101,7 @@ def default_string(bit_diameter_m: float, mud_density_kg_m3: float) -> tuple[Str
     19.5 lb/ft drill pipe to surface (catalogue items). Returns (sections, description)."""
     require_positive("bit_diameter_m", bit_diameter_m)
     collar = _DEFAULT_BHA[bit_diameter_m > 10 * 0.0254]
-    items = ((collar, DEFAULT_COLLARS_M), ("HWDP 5 x 3", DEFAULT_HWDP_M), ("DP 5 19.5 S-135", 1e5))
+    items = ((collar, DEFAULT_COLLARS_M), ("HWDP 5 x 3", DEFAULT_HWDP_M), ("DP 5 19.5 S-135", MAX_DEPTH_M))   # pipe to surface from any depth
     sections = [StringSectionConfig(item=name, length=length).section_si() for name, length in items]
     text = f"default string: {DEFAULT_COLLARS_M:g} m {collar}, {DEFAULT_HWDP_M:g} m HWDP 5 x 3, DP 5 19.5 to surface"
     return buoyed_sections(sections, mud_density_kg_m3), text

@@ -232,17 +232,21 @@ def fit_by_depth(depth_m: ArrayLike, e_pa: ArrayLike, s_pa: ArrayLike, window_m:
                  zeta: float | None = None, min_points: int = 30, block: int = 1,
                  bounds: PhysicalBounds = SEDIMENTARY, **fit_options) -> list[DepthWindowFit]:
     """Friction lines over consecutive depth windows of window_m [m] (points sorted by depth
-    [m]); windows with fewer than min_points points, or no spread of S, are left out. block:
-    bootstrap block [points], at most a window's points; each window is checked against
-    bounds (`refusal`); fit_options go to `fit_friction_line`."""
+    [m], at least one; ValueError otherwise); windows with fewer than min_points points, or no
+    spread of S, are left out. block: bootstrap block [points], at most a window's points;
+    each window is checked against bounds (`refusal`); fit_options go to `fit_friction_line`."""
     depth = np.asarray(depth_m, float)
     e, s = np.asarray(e_pa, float), np.asarray(s_pa, float)
+    if not (isinstance(min_points, int) and min_points >= 10):
+        raise ValueError(f"min_points = {min_points!r}: must be an integer >= 10")
+    if not depth.size == e.size == s.size:
+        raise ValueError(f"depth_m, e_pa, s_pa: {depth.size}, {e.size} and {s.size} points; one per point each")
+    if depth.size == 0:
+        raise ValueError(f"depth_m: no points; the E–S windows need at least min_points = {min_points} each")
     require_finite("depth_m", depth)
     require_positive("window_m", window_m)
     if np.any(np.diff(depth) < 0):
         raise ValueError("depth_m: the points must be sorted by depth")
-    if not (isinstance(min_points, int) and min_points >= 10):
-        raise ValueError(f"min_points = {min_points!r}: must be an integer >= 10")
     fits = []
     for top in np.arange(depth[0], depth[-1], window_m):
         inside = (depth >= top) & (depth < top + window_m)

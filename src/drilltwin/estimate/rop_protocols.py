@@ -322,9 +322,7 @@ def run(plan: Sequence[tuple[str, list[Well], list[Well]]], models: Sequence[str
 def plot_continuous(split: Split, path: Path) -> Path:
     """PNG of the measured and predicted ROP [m/h] against depth for a continuous split: the
     mean, GBR and forecaster (with its 90 % interval) and the physics model of least MAE."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .._mpl import plt, save
 
     physics = [m for m in PHYSICS_MODELS if split.scores.get(m) and split.scores[m].mae_m_h is not None]
     shown = [m for m in ("mean", "gbr", "forecaster") if m in split.predictions]
@@ -345,8 +343,4 @@ def plot_continuous(split: Split, path: Path) -> Path:
     ax.invert_yaxis()
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc="lower right")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save(fig, path, dpi=120)

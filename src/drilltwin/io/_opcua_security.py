@@ -8,9 +8,10 @@ directory, and the client pins the server's.
 
 Passwords are kept only as salted PBKDF2-HMAC-SHA256 hashes and compared in constant time.
 
-Rules: a write needs a user who logged in with a password over a signed channel (Sign or
-SignAndEncrypt); anonymous users may only read, browse and subscribe; an unsigned (None)
-channel may only read, and only if the server allows it (else it may do nothing).
+Rules: a password login is taken only over an encrypted channel (SignAndEncrypt; the server offers
+no Sign-only channel): over a None channel a user-name token is refused before its password is looked at, right or wrong
+alike; a write needs such a login; anonymous users may only read, browse and subscribe; an
+unsigned (None) channel may only read, and only if the server allows it (else it may do nothing).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from pathlib import Path
 from typing import Mapping
 
 from asyncua import Server, ua
+from asyncua.common.utils import ServiceError
 from asyncua.crypto import cert_gen
 from asyncua.crypto.security_policies import SecurityPolicyFactory, SecurityPolicyNone
 from asyncua.crypto.permission_rules import USER_TYPES, PermissionRuleset, User, UserRole
@@ -56,6 +58,15 @@ class RigCertificates:
     trusted_clients: Path
 
 
+def _write_private(path: Path, data: bytes) -> None:
+    """Write `data` to a new file at `path` created with mode 0600 (an old file is removed
+    first, so that neither its mode nor a symbolic link there is reused)."""
+    path.unlink(missing_ok=True)
+    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0), 0o600)
+    with os.fdopen(fd, "wb") as f:
+        f.write(data)
+
+
 def _write_pair(directory: Path, name: str, uri: str, usage: x509.ObjectIdentifier, days: int) -> tuple[Path, Path]:
     key = cert_gen.generate_private_key()
     hosts = dict.fromkeys(("localhost", socket.gethostname()))
@@ -64,20 +75,21 @@ def _write_pair(directory: Path, name: str, uri: str, usage: x509.ObjectIdentifi
     cert = cert_gen.generate_self_signed_app_certificate(key, uri, {"organizationName": "drilltwin"}, names,
                                                          extended=[usage], days=days)
     key_path, cert_path = directory / f"{name}_key.pem", directory / f"{name}_cert.der"
-    key_path.write_bytes(cert_gen.dump_private_key_as_pem(key))
-    key_path.chmod(0o600)
+    _write_private(key_path, cert_gen.dump_private_key_as_pem(key))
     cert_path.write_bytes(cert.public_bytes(Encoding.DER))
     return cert_path, key_path
 
 
 def make_certificates(directory: Path, days: int = 30) -> RigCertificates:
-    """Make a server and a client certificate valid for `days` in `directory` (created if
-    missing; existing files are replaced) and trust the client's on the server."""
+    """Make a server and a client certificate valid for `days` in `directory` (created 0700 if
+    missing; existing files are replaced; keys are created 0600) and trust the client's on the
+    server."""
     if not 1 <= days <= 3650:
         raise ValueError(f"days = {days!r}: valid range 1 <= days <= 3650")
     directory = Path(directory)
     trusted = directory / "trusted_clients"
-    trusted.mkdir(parents=True, exist_ok=True)
+    directory.mkdir(mode=0o700, parents=True, exist_ok=True)
+    trusted.mkdir(mode=0o700, exist_ok=True)
     server_cert, server_key = _write_pair(directory, "server", SERVER_URI, ExtendedKeyUsageOID.SERVER_AUTH, days)
     client_cert, client_key = _write_pair(directory, "client", CLIENT_URI, ExtendedKeyUsageOID.CLIENT_AUTH, days)
     (trusted / client_cert.name).write_bytes(client_cert.read_bytes())
@@ -90,7 +102,9 @@ def _hash(password: str, salt: bytes) -> bytes:
 
 class PasswordUsers:
     """asyncua user manager: named users with passwords may write; anonymous users may read
-    only if allowed. Refused logins are logged and appended to `refusals`."""
+    only if allowed. A user name over a channel without a client certificate (a None channel,
+    see _NoneChannel) is refused with BadIdentityTokenRejected before any password check.
+    Refused logins are logged and appended to `refusals`."""
 
     def __init__(self, users: Mapping[str, str], allow_anonymous: bool, refusals: deque[str]):
         if not users:
@@ -109,6 +123,10 @@ class PasswordUsers:
             if self.allow_anonymous:
                 return User(role=UserRole.Anonymous)
             return self._refuse("anonymous login refused: this server needs a username and password")
+        if not certificate:
+            self._refuse(f"login refused for user {username!r}: a password is taken only over an encrypted "
+                         "channel (SignAndEncrypt); this channel has security None")
+            raise ServiceError(ua.StatusCodes.BadIdentityTokenRejected)
         record = self._hashes.get(username)
         if record is None or password is None or not hmac.compare_digest(_hash(password, record[0]), record[1]):
             return self._refuse(f"login refused for user {username!r}: unknown user or wrong password")
@@ -138,7 +156,7 @@ class AccessRules(PermissionRuleset):
             if self.writes_allowed and user.role == UserRole.User:
                 return True
             why = ("writes need a password login" if self.writes_allowed
-                   else "writes need a signed channel (Sign or SignAndEncrypt)")
+                   else "writes need an encrypted channel (SignAndEncrypt)")
         else:
             why = "not allowed to remote clients"
         who = f"user {user.name!r}" if user.name else "an anonymous user"
@@ -150,12 +168,21 @@ class AccessRules(PermissionRuleset):
         return False
 
 
+class _NoneChannel(SecurityPolicyNone):
+    """Security policy None that keeps no peer certificate: a None channel authenticates no
+    application, whatever certificate its opening message carries, so that PasswordUsers sees
+    none there."""
+
+    def __init__(self, peer_cert=None, *args, **kwargs):
+        super().__init__(None, *args, **kwargs)
+
+
 class UAServer(Server):
     """asyncua's Server with the access rules of each channel's security mode.
 
     asyncua gives one rule set to every endpoint, and a channel with security policy None that
     no endpoint offers still opens, with no rules at all; here every None channel gets
-    `unsigned` and every signed one `signed`."""
+    `unsigned` (and no peer certificate: _NoneChannel) and every signed one `signed`."""
 
     def __init__(self, signed: AccessRules, unsigned: AccessRules):
         super().__init__()
@@ -167,4 +194,6 @@ class UAServer(Server):
         if not any(factory.mode == none for factory in self._policies):
             self._policies.append(SecurityPolicyFactory(SecurityPolicyNone, none))
         for factory in self._policies:
+            if factory.mode == none:
+                factory.cls = _NoneChannel
             factory.permission_ruleset = self._rules_unsigned if factory.mode == none else self._rules_signed

@@ -200,7 +200,8 @@ def match_header(header: Sequence[str], where: str, channel_map: Mapping[str, Ma
                  ) -> HeaderMatch:
     """Recognise every column of a CSV header (`where` names the file in errors). A channel
     recognised in several columns is taken from the map, else from the earliest name of the
-    vocabulary, else the leftmost column; the others are unmapped with the reason."""
+    vocabulary; the others are unmapped with the reason. Two columns of that earliest name
+    (`WOB (kN)`, `WOB (klbf)`) are refused: which one is meant cannot be told."""
     channel_map = channel_map or {}
     seen: dict[str, str] = {}
     for i, name in enumerate(header):
@@ -235,6 +236,11 @@ def match_header(header: Sequence[str], where: str, channel_map: Mapping[str, Ma
         if len(options) > 1 and options[1][0][0] == 0:
             raise ValueError(f"{where}: columns {options[0][1].column!r} and {options[1][1].column!r} both map to "
                              f"{ch} in the channel map or preset; map only one of them")
+        named = [m for p, m in options if p[0] == 1 and p[1] == options[0][0][1]]
+        if options[0][0][0] == 1 and len(named) > 1:
+            raise ValueError(f"{where}: column {named[1].column!r} gives {ch} under the same name as "
+                             f"{named[0].column!r}; keep one of them, or say which one to read in a --channels "
+                             f"map file: {mapping_hint(named[0].column, ch)}")
         matched[options[0][1].column] = options[0][1]
         unmapped.update({m.column: f"{ch} is taken from {options[0][1].column!r}" for _, m in options[1:]})
     return HeaderMatch({h: matched[h] for h in header if h in matched},

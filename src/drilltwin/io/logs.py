@@ -31,6 +31,7 @@ Columns that map to no canonical channel are listed in `RowReport.unmapped` with
 from __future__ import annotations
 
 import csv
+import re
 import zoneinfo
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, replace
@@ -597,6 +598,10 @@ def read_csv(path: str | Path, preset: str | CsvPreset | None = None, *, time_zo
     overrides = {**(_preset_map(preset) if preset else {}), **load_channel_map(channels)}
 
     def recognise(header: list[str]):
+        broken = next((h for h in header if "\n" in h or "\r" in h), None)
+        if broken is not None:
+            raise ValueError(f"{path}: the header name {broken[:80]!r} holds a line break; each column name must be "
+                             "on the header line")
         if preset:
             for name in (preset.index, *preset.columns):
                 if name not in header:
@@ -643,6 +648,41 @@ def read_csv(path: str | Path, preset: str | CsvPreset | None = None, *, time_zo
 # ---------------------------------------------------------------------------------------------
 # LAS via lasio.
 
+LAS_MAX_LINE = 131_072     # bytes in a line, the csv module's field limit
+LAS_MAX_NUMBER = 32        # digits and points in a row in the ~A section
+_LONG_NUMBER = re.compile(rb"[0-9.]{%d}" % (LAS_MAX_NUMBER + 1))
+
+
+def _refuse_hostile_las(path: Path) -> None:
+    """ValueError naming the line of a LAS file with a line longer than LAS_MAX_LINE bytes, or
+    in its ~A section a run of digits and points longer than LAS_MAX_NUMBER: no logger writes
+    one, and lasio's run-on substitutions take time quadratic in its length (140,000 digits
+    took minutes)."""
+    data = False
+    with path.open("rb") as f:
+        for number, line in enumerate(iter(lambda: f.readline(LAS_MAX_LINE + 2), b""), 1):
+            if len(line.rstrip(b"\r\n")) > LAS_MAX_LINE:
+                raise ValueError(f"{path}: line {number} is longer than {LAS_MAX_LINE} bytes; a LAS file has one "
+                                 "header item or data row per line: check that this is the right file")
+            if line.lstrip()[:1] == b"~":
+                data = line.lstrip()[1:2] in (b"A", b"a")
+            elif data and _LONG_NUMBER.search(line):
+                raise ValueError(f"{path}: line {number} holds a number longer than {LAS_MAX_NUMBER} digits and "
+                                 "points; not a value of a LAS log")
+
+
+def _refuse_repeated_curves(las, path: Path) -> None:
+    """ValueError for a mnemonic given twice in the ~Curve section (lasio renames the repeats
+    WOB:1, WOB:2, which then map to no channel: the data would be lost without a word)."""
+    first: dict[str, int] = {}
+    for number, curve in enumerate(las.curves, 1):
+        key = curve.original_mnemonic.upper()
+        if key in first:
+            raise ValueError(f"{path}: curve {curve.original_mnemonic!r} appears twice in the ~Curve section "
+                             f"(curves {first[key]} and {number}); rename one of them so that each curve has one name")
+        first[key] = number
+
+
 def read_las(path: str | Path, *, mnemonics: Mapping[str, Sequence[str]] | None = None,
              time_origin_s: float | None = None, invalid_cells: InvalidCells = "mask",
              channels: str | Path | Mapping | None = None, collapse_repeats: bool | None = None) -> ChannelLog:
@@ -652,17 +692,21 @@ def read_las(path: str | Path, *, mnemonics: Mapping[str, Sequence[str]] | None 
     MNEMONICS). A value equal to the ~Well NULL is absent (lasio reads it as NaN); a curve with
     a cell that is not a number comes as text from lasio, and such cells are bad. `channels`, a
     user's channel map, overrides the mnemonics; forward-filled rows of a depth log are
-    collapsed unless collapse_repeats=False."""
+    collapsed unless collapse_repeats=False. Refused (ValueError): a curve given twice, a line
+    longer than LAS_MAX_LINE bytes, a number longer than LAS_MAX_NUMBER characters."""
     import lasio  # here, so that the CSV and WITSML readers do not pay for its import
     from lasio.exceptions import LASDataError, LASHeaderError
 
     path = _existing(path, "LAS")
+    _refuse_hostile_las(path)
     try:
         las = lasio.read(str(path))
-    except (LASDataError, LASHeaderError, KeyError, ValueError, IndexError) as exc:
-        raise ValueError(f"{path}: not a readable LAS file: {exc}") from exc
+    except (LASDataError, LASHeaderError, KeyError, ValueError, IndexError, TypeError) as exc:
+        # TypeError: lasio on a one-curve, one-row data section (iteration over a 0-d array)
+        raise ValueError(f"{path}: not a readable LAS file: {' '.join(str(exc).split())}") from None
     if not las.curves:
         raise ValueError(f"{path}: LAS file has no curves")
+    _refuse_repeated_curves(las, path)
     null = las.well["NULL"].value if "NULL" in las.well else None
     null = float(null) if isinstance(null, (int, float)) else None
     index_curve = las.curves[0]

@@ -23,11 +23,13 @@ and a description naming its SI unit:
 - Limits/ (read-only): RigWOBMax, RigSurfaceRPMMax, RigTorqueMax, RigHookLoadMax, WOBRampRate,
   SurfaceRPMRampRate, HeartbeatTimeout.
 
-Security (see _opcua_security): endpoints Basic256Sha256 and Aes256Sha256RsaPss, Sign and
-SignAndEncrypt; client certificates must be in the server's trust directory; a write needs a
-username/password login over a signed channel. With allow_anonymous_read the server also
-offers a None endpoint and anonymous logins, both read-only. Refused logins and writes are
-logged ("drilltwin.io.opcua_rig") and kept in RigServer.refusals.
+Security (see _opcua_security): endpoints Basic256Sha256 and Aes256Sha256RsaPss, SignAndEncrypt
+only (no Sign-only channel, which would carry a password readable); client certificates must be
+in the server's trust directory; a write needs a username/password login over an encrypted
+channel, and a None channel takes no password at all
+(the session activation is refused, right password or wrong). With allow_anonymous_read the
+server also offers a None endpoint and anonymous logins, both read-only. Refused logins and
+writes are logged ("drilltwin.io.opcua_rig") and kept in RigServer.refusals.
 
 Rig watchdog: while the auto-driller is engaged the client must change Heartbeat at least every
 heartbeat_timeout_s; otherwise the server disengages the auto-driller (the plant holds its set
@@ -230,8 +232,8 @@ class RigServer:
         await server.set_application_uri(SERVER_URI)
         await server.load_certificate(str(self.certificates.server_cert))
         await server.load_private_key(str(self.certificates.server_key))
-        policies = [ua.SecurityPolicyType.Basic256Sha256_Sign, ua.SecurityPolicyType.Basic256Sha256_SignAndEncrypt,
-                    ua.SecurityPolicyType.Aes256Sha256RsaPss_Sign,
+        # SignAndEncrypt only: a Sign channel would carry a user-name token's password readable
+        policies = [ua.SecurityPolicyType.Basic256Sha256_SignAndEncrypt,
                     ua.SecurityPolicyType.Aes256Sha256RsaPss_SignAndEncrypt]
         tokens = [ua.UserNameIdentityToken]
         if self.allow_anonymous_read:
@@ -603,7 +605,8 @@ class RigClient:
     """Async OPC UA client of a RigServer: reads frames and status, writes set points,
     subscribes to the surface measurements; finds the nodes by browsing their names.
 
-    mode: "SignAndEncrypt" or "Sign" (needs certificates), or "None" (read-only on the server).
+    mode: "SignAndEncrypt" (needs certificates), or "None" (anonymous and read-only: the server
+    takes no password over a None channel, and offers no Sign-only channel).
     timeout_s bounds every request [s]; watchdog_s: between two keep-alive reads [s].
     Link (see the module docstring): `link_up`, `link_reason` (why it last changed) and
     `reconnects` (successful ones); on_link(up, reason) is called in the event loop on every
@@ -615,12 +618,14 @@ class RigClient:
                  certificates: RigCertificates | None = None, mode: str = "SignAndEncrypt", timeout_s: float = 4.0,
                  watchdog_s: float = 1.0, on_link: Callable[[bool, str], None] | None = None,
                  reconnect: bool = True):
-        modes = {"SignAndEncrypt": ua.MessageSecurityMode.SignAndEncrypt, "Sign": ua.MessageSecurityMode.Sign,
-                 "None": ua.MessageSecurityMode.None_}
+        modes = {"SignAndEncrypt": ua.MessageSecurityMode.SignAndEncrypt, "None": ua.MessageSecurityMode.None_}
         if mode not in modes:
             raise ValueError(f"mode = {mode!r}: valid {', '.join(modes)}")
         if mode != "None" and certificates is None:
             raise ValueError(f"mode = {mode!r} needs the client certificates")
+        if mode == "None" and username is not None:
+            raise ValueError(f"mode = 'None' with username = {username!r}: a password is sent only over an "
+                             "encrypted channel; use mode SignAndEncrypt with the client certificates")
         for name, value in (("timeout_s", timeout_s), ("watchdog_s", watchdog_s)):
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} = {value!r}: valid range > 0")

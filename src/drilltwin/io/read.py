@@ -42,6 +42,16 @@ def _format(path: Path, fmt: str) -> str:
     return fmt
 
 
+def _regular_file(path: Path) -> None:
+    """FileNotFoundError for a missing path; ValueError for a directory, a device or a pipe
+    (/dev/zero would be read for ever)."""
+    if not path.exists():
+        raise FileNotFoundError(f"log file not found: {path}")
+    if not path.is_file():
+        kind = "a directory" if path.is_dir() else "a device or pipe"
+        raise ValueError(f"{path}: not a regular file ({kind}); give the path of a CSV, LAS or WITSML log")
+
+
 def _refuse_binary(path: Path) -> None:
     """ValueError for a file whose first bytes hold a NUL: binary, or UTF-16 text."""
     with path.open("rb") as f:
@@ -112,10 +122,9 @@ def read_log(path: str | Path, *, fmt: str = "auto", channels: str | Path | Mapp
     diameter [m] where the data has none; collapse_repeats: collapse forward-filled rows of a
     depth log (default True; False keeps the raw rows, as the USROP benchmark protocols use).
     FileNotFoundError for a missing file; a one-line ValueError naming the file for one that
-    cannot be used."""
+    cannot be used (a directory or device too)."""
     path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"log file not found: {path}")
+    _regular_file(path)
     kind = _format(path, fmt)
     if preset is not None and kind != "csv":
         raise ValueError(f"{path}: preset= is for CSV files; this is {kind}")

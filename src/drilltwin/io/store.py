@@ -7,7 +7,7 @@ SQLite (embedded, the default) and PostgreSQL (many rigs writing to one server).
     store.append("15/9-F-11", frames)            # buffered in memory, nothing written yet
     n = store.flush()                            # one transaction: these n samples are acknowledged
     tracks = store.samples("15/9-F-11", ["wob", "rop"], start, end)
-    resume_from = store.last_index("15/9-F-11")
+    resume_from = store.last_index("15/9-F-11", before=time.time() + 86400)
 
 Acknowledgement: a sample is durable once the `flush()` that wrote it has returned; a crash or
 kill at any moment loses no such sample, and loses buffered ones as a whole batch. SQLite runs
@@ -386,11 +386,13 @@ class Store(AbstractContextManager, abc.ABC):
             out[name] = Track(name, info.unit, arr[:, 0].copy(), arr[:, 1].copy())
         return out
 
-    def latest(self, well: str, channels: Sequence[str] | None = None,
-               index: IndexKind = "time") -> dict[str, tuple[float, float]]:
+    def latest(self, well: str, channels: Sequence[str] | None = None, index: IndexKind = "time",
+               before: float | None = None) -> dict[str, tuple[float, float]]:
         """(index, value) of the last stored sample of each channel (all channels with samples
-        when channels is None); channels without samples are left out."""
+        when channels is None), below index `before` if given; channels without samples are
+        left out."""
         well_id, kind = self._well_id(well), _kind(index)
+        hi = _bound("before", before, math.inf)
         if channels is None:
             series = self._rows("SELECT channel, id FROM series WHERE well_id = ? AND kind = ? ORDER BY channel",
                                 (well_id, kind))
@@ -399,14 +401,15 @@ class Store(AbstractContextManager, abc.ABC):
         out = {}
         for name, sid in series:
             row = [] if sid is None else self._rows(
-                "SELECT idx, value FROM samples WHERE series_id = ? ORDER BY idx DESC LIMIT 1", (sid,))
+                "SELECT idx, value FROM samples WHERE series_id = ? AND idx < ? ORDER BY idx DESC LIMIT 1", (sid, hi))
             if row:
                 out[name] = (float(row[0][0]), float(row[0][1]))
         return out
 
-    def last_index(self, well: str, index: IndexKind = "time") -> float | None:
-        """The largest stored index of the well (the resume point after a restart), or None."""
-        return max((i for i, _ in self.latest(well, index=index).values()), default=None)
+    def last_index(self, well: str, index: IndexKind = "time", before: float | None = None) -> float | None:
+        """The largest stored index of the well, or None; with `before`, the largest below it
+        (the resume point after a restart: the twin trusts no index far ahead of its clock)."""
+        return max((i for i, _ in self.latest(well, index=index, before=before).values()), default=None)
 
     def count(self, well: str, index: IndexKind = "time") -> int:
         """Number of stored samples of the well, all channels."""

@@ -2,10 +2,12 @@
 fsyncs the WAL, so an acknowledged flush survives a crash or power loss), one transaction per
 flush written with a single executemany, samples in a WITHOUT ROWID table clustered on
 (series_id, idx). Several processes may open the same file; writers queue (busy timeout).
+A new file is created with mode 0600 (SQLite gives its WAL and shared-memory files the same).
 """
 
 from __future__ import annotations
 
+import os
 import sqlite3
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -22,6 +24,7 @@ class SQLiteStore(Store):
             folder = Path(path).expanduser().absolute().parent
             if not folder.is_dir():
                 raise FileNotFoundError(f"SQLite store {path!r}: folder {str(folder)!r} does not exist")
+            os.close(os.open(path, os.O_WRONLY | os.O_CREAT, 0o600))     # an existing file keeps its mode
         self.path = path
         conn = sqlite3.connect(path, timeout=busy_timeout_s, isolation_level=None)  # we BEGIN/COMMIT
         mode = conn.execute("PRAGMA journal_mode = WAL").fetchone()[0]

@@ -21,6 +21,7 @@ import datetime as dt
 import functools
 import logging
 import math
+import re
 import time
 from collections import Counter
 from collections.abc import Callable, Iterable, Iterator, Mapping
@@ -34,12 +35,18 @@ import yaml
 from drilltwin.io.channels import Channel, Frame, channel
 from drilltwin.units import affine_conversion
 
-__all__ = ["ChannelMap", "ItemSpec", "ParseReport", "Wits0Decoder", "channel_map_from_dict", "default_channel_map",
-           "encode_frame", "load_channel_map", "parse_lines", "read_capture_lines"]
+__all__ = ["MAX_AHEAD_S", "MAX_CAPTURE_ROW_CHARS", "ChannelMap", "ItemSpec", "ParseReport", "Wits0Decoder",
+           "channel_map_from_dict", "default_channel_map", "encode_frame", "load_channel_map", "parse_lines",
+           "read_capture_lines"]
 
 log = logging.getLogger(__name__)
 
 START, END = "&&", "!!"
+MAX_AHEAD_S = 86400.0
+"""The furthest a frame time may be ahead of the clock of a live feed [s]: a day covers a rig
+clock set to local time in any zone, not a date or year typed wrong (a frame stamped 2098)."""
+MAX_CAPTURE_ROW_CHARS = 1 << 20
+"""The longest row of a capture file [characters]; a longer one is a bad record."""
 # Kinds of item; the ints index the per-frame line counts of the decoder.
 VALUE, HEADER, UNMAPPED, DATE, TIME, DATETIME = range(6)
 _KIND_NAMES = ("value", "header", "unmapped", "date", "time", "datetime")
@@ -295,7 +302,9 @@ class Wits0Decoder:
     a live feed); without it such frames are dropped ('no_time'). A frame whose time is before the
     record's last emitted frame is dropped ('out_of_order'), an exact repeat ('duplicate_frame');
     after `clock_reset_frames` consecutive out-of-order frames of one record its clock is taken to
-    have been reset and the frame is emitted (report.clock_resets).
+    have been reset and the frame is emitted (report.clock_resets). A frame more than MAX_AHEAD_S
+    ahead of `clock` is emitted (the twin quarantines it) but does not become its record's last
+    time, so that the good frames after it are not dropped as out of order.
     """
 
     def __init__(self, channel_map: ChannelMap | None = None, *, report: ParseReport | None = None,
@@ -352,14 +361,20 @@ class Wits0Decoder:
         return out
 
     def feed_lines(self, lines: Iterable[str]) -> list[Frame]:
-        """Decode lines (one line each, trailing whitespace and CR/LF allowed)."""
+        """Decode lines (one line each, trailing whitespace and CR/LF allowed); a line longer than
+        max_line_bytes characters is rejected ('line_too_long')."""
         items, reject, out = self._items, self._reject, []
         op = self._open
         values = op.values if op else None
         record = op.record if op else None
         n = n0 = self._line
+        cap = self.max_line_bytes
         for raw in lines:
             n += 1
+            if len(raw) > cap:
+                self._line = n
+                reject("line_too_long", raw)
+                continue
             line = raw.strip()
             entry = items.get(line[:4])
             if entry is not None:
@@ -494,7 +509,8 @@ class Wits0Decoder:
         t, why = self._frame_time(op)
         if t is None:
             return self._drop(op, why, ended=True)
-        last = self._last.get(op.record)
+        ahead = self.clock is not None and t > self.clock() + MAX_AHEAD_S
+        last = None if ahead else self._last.get(op.record)
         if last is not None:
             if t < last[0]:
                 last[2] += 1
@@ -505,7 +521,8 @@ class Wits0Decoder:
                             op.record, last[0] - t, last[2])
             elif t == last[0] and values == last[1]:
                 return self._drop(op, "duplicate_frame", ended=True)
-        self._last[op.record] = [t, dict(values), 0]
+        if not ahead:
+            self._last[op.record] = [t, dict(values), 0]
         rep = self.report
         rep.frames += 1
         acc = rep.lines_accepted
@@ -586,25 +603,63 @@ def encode_frame(frame: Frame, channel_map: ChannelMap | None = None, record: st
 
 # ---------------------------------------------------------------- capture files
 
-def read_capture_lines(path: str | Path) -> Iterator[str]:
+# a capture row: a Python list of str reprs; an element is a quoted string with repr's escapes only
+_ESCAPE = r"""\\(?:[\\'"tnr]|x[0-9a-fA-F]{2}|u[0-9a-fA-F]{4}|U[0-9a-fA-F]{8})"""
+_STR = "|".join(rf"{q}(?:[^{q}\\\r\n]|{_ESCAPE})*{q}" for q in "'\"")
+_ROW = re.compile(rf"\[\s*(?:(?:{_STR})\s*(?:,\s*(?:{_STR})\s*)*,?\s*)?\]")
+_ELEMENT = re.compile(_STR)
+
+
+def _capture_row(row: str) -> list[str] | None:
+    """The strings of a capture row, or None if it is not a list of string literals."""
+    if not _ROW.fullmatch(row):
+        return None
+    try:
+        return [ast.literal_eval(m.group()) for m in _ELEMENT.finditer(row)]
+    except (ValueError, SyntaxError):       # e.g. \U beyond U+10FFFF
+        return None
+
+
+def _file_rows(f) -> Iterator[str | None]:
+    """The rows of a text file, None for one longer than MAX_CAPTURE_ROW_CHARS (read in pieces)."""
+    while row := f.readline(MAX_CAPTURE_ROW_CHARS + 1):
+        if len(row) > MAX_CAPTURE_ROW_CHARS and not row.endswith("\n"):
+            while (rest := f.readline(MAX_CAPTURE_ROW_CHARS)) and not rest.endswith("\n"):
+                pass
+            yield None
+        else:
+            yield row
+
+
+def read_capture_lines(path: str | Path, report: ParseReport | None = None) -> Iterator[str]:
     """The raw WITS0 line stream of a capture stored as one Python-list repr per frame, each
     followed by a frame-counter line (the layout of ../shared/data/wits0/capture_ZZ-A2.wits).
 
     A frame list is its raw text split at CRLF, so its trailing '' (the CRLF after '!!') is not a
-    line. A counter that does not count the frames read so far raises ValueError.
+    line. A row that is not a list of string literals, or longer than MAX_CAPTURE_ROW_CHARS, is
+    a bad record: skipped, logged and counted in report.lines_rejected['bad_capture_row'] (and
+    report.lines); it still counts as a frame for the counter. A counter that does not count the
+    frames read so far raises ValueError.
     """
-    frames = 0
-    with open(path, newline="") as f:
-        for number, row in enumerate(f, 1):
-            row = row.strip()
-            if row.startswith("["):
-                try:
-                    items = ast.literal_eval(row)
-                except (ValueError, SyntaxError) as exc:
-                    raise ValueError(f"{path}:{number}: not a Python list of strings ({exc})") from None
-                if not (isinstance(items, list) and all(isinstance(s, str) for s in items)):
-                    raise ValueError(f"{path}:{number}: not a Python list of strings")
-                frames += 1
-                yield from (items[:-1] if items and items[-1] == "" else items)
-            elif row and (not row.isdigit() or int(row) != frames):
-                raise ValueError(f"{path}:{number}: frame counter {row!r}, expected {frames}")
+    frames = bad = 0
+    with open(path, newline="", encoding="utf-8", errors="surrogateescape") as f:
+        for number, raw in enumerate(_file_rows(f), 1):
+            row = "" if raw is None else raw.strip()
+            if row.isascii() and row.isdigit():
+                if int(row) != frames:
+                    raise ValueError(f"{path}:{number}: frame counter {row!r}, expected {frames}")
+                continue
+            if raw is not None and not row:
+                continue
+            items = None if raw is None else _capture_row(row)
+            frames += 1
+            if items is None:
+                bad += 1
+                log.log(logging.WARNING if bad == 1 else logging.DEBUG, "%s:%d: bad capture row %r (not a Python "
+                        "list of strings, or over %d characters); skipped", path, number, row[:60],
+                        MAX_CAPTURE_ROW_CHARS)
+                if report is not None:
+                    report.lines += 1
+                    report.lines_rejected["bad_capture_row"] += 1
+                continue
+            yield from (items[:-1] if items and items[-1] == "" else items)

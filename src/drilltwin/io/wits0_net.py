@@ -3,7 +3,8 @@ gap in the feed, and a server that streams WITS0 text to any number of clients.
 
 The client's `frames()` is an async iterator of decoded Frames that survives the feed being cut:
 a closed or reset connection, or no data for `idle_timeout_s`, opens a `Gap` (when it was cut);
-the next successful connection closes it (when it came back). All waits are bounded.
+so does the first attempt if it fails (a feed down, or not there, from the start); the next
+successful connection closes it (when it came back). All waits are bounded.
 """
 
 from __future__ import annotations
@@ -49,7 +50,8 @@ class Wits0Client:
 
     Retries wait backoff_initial_s, then backoff_factor times longer each failure, at most
     backoff_max_s; the first retry after a lost connection is immediate. A connection that
-    delivers nothing for idle_timeout_s (None: wait forever) counts as lost. Frames without date/
+    delivers nothing for idle_timeout_s (None: wait forever) counts as lost, and a feed that cannot
+    be reached at the start is a gap from the first attempt on. Frames without date/
     time items get the arrival time (wall_clock). One decoder and its report span all connections.
     """
 
@@ -102,6 +104,11 @@ class Wits0Client:
         except (OSError, TimeoutError) as exc:
             self.failed_attempts += 1
             log.debug("wits0 client: connecting to %s:%s failed (%r)", self.host, self.port, exc)
+            if self.connections == 0 and not self.gaps:      # down from the start: that is a gap too
+                why = (f"no answer within {self.connect_timeout_s:g} s" if isinstance(exc, TimeoutError)
+                       else f"{type(exc).__name__}: {exc}")
+                self.gaps.append(Gap(self.wall_clock(), f"cannot connect ({why})"))
+                log.warning("wits0 feed %s:%s unreachable (%s); retrying", self.host, self.port, why)
             return None
 
     async def frames(self) -> AsyncIterator[Frame]:

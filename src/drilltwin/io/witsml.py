@@ -163,7 +163,10 @@ def _to_channel_log(raw: _RawLog, path: Path, mnemonics: Mapping[str, Sequence[s
     if kind == "time":
         index = _times(text[index_name])
     else:
-        scale, offset = unit_conversion(unit_of[index_name], "m")
+        try:
+            scale, offset = unit_conversion(unit_of[index_name], "m")
+        except ValueError as exc:
+            raise ValueError(f"{where}: index curve {index_name!r}: {exc}") from None
         index = column(index_name).values * scale + offset
     for mnemonic in unmapped:
         about = raw.curves.get(mnemonic, {}).get("curveDescription", "")

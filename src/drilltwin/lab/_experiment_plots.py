@@ -1,5 +1,6 @@
 """Figures and files for the lab experiments: one PNG per experiment (display units on the axes:
-kN, mm, mm/s, rpm, MPa), the record as CSV and the summary as JSON."""
+kN, mm, mm/s, rpm, MPa), the record as CSV and the summary as JSON. The drill-off figure draws
+both fits the summary scores, Maurer's quadratic and the straight line, and names the better."""
 
 from __future__ import annotations
 
@@ -7,12 +8,10 @@ import json
 import math
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 
+from .._mpl import plt
+from .._mpl import save as save_png
 from .experiments import Experiment
 
 RPM = 60 / (2 * math.pi)
@@ -37,8 +36,16 @@ def plot(experiment: Experiment, path: Path) -> Path:
         fig, ax = plt.subplots(1, 2, figsize=(12, 4.5))
         w, rop, fit = experiment.extra["wob_n"], experiment.extra["rop_m_s"], experiment.extra["fit"]
         grid = np.linspace(0, w.max() * 1.05, 200)
+        r2 = {"maurer": fit.r_squared, "line": s["straight_line_r_squared"]}
+        better = max(r2, key=r2.get)
+        mark = {k: " (better fit)" if k == better else "" for k in r2}
         ax[0].plot(w / 1e3, rop * 1e3, "o", label="virtual rig")
-        ax[0].plot(grid / 1e3, fit.predict(grid) * 1e3, "-", label=f"Maurer fit, R² = {fit.r_squared:.3f}")
+        ax[0].plot(grid / 1e3, fit.predict(grid) * 1e3, "-", lw=2.0 if better == "maurer" else 1.0,
+                   label=f"Maurer fit, R² = {r2['maurer']:.3f}{mark['maurer']}")
+        line = np.polyval(np.polyfit(w, rop, 1), grid)          # the summary's straight line over the points
+        shown = line >= 0
+        ax[0].plot(grid[shown] / 1e3, line[shown] * 1e3, "--", lw=2.0 if better == "line" else 1.0,
+                   label=f"straight line, R² = {r2['line']:.3f}{mark['line']}")
         ax[0].set(xlabel="WOB (load cell) [kN]", ylabel="ROP [mm/s]", title=f"drill-off test in {s['rock']}")
         ax[0].legend()
         ax[1].plot(t, rec["wob_sensor"] / 1e3, lw=0.5)
@@ -86,10 +93,7 @@ def plot(experiment: Experiment, path: Path) -> Path:
         ax[1].legend()
         for a in ax:
             a.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_png(fig, path)
 
 
 def _plain(value):

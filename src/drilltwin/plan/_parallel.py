@@ -27,10 +27,11 @@ def run_tasks(fn: Callable[[T], R], tasks: Sequence[T], *, workers: int | None =
             progress(k, total)
 
     if scheduler:
-        from dask.distributed import Client
         from dask.distributed import as_completed as dask_completed
 
-        with Client(scheduler, timeout="20s") as client:
+        from ..sim.cluster import dask_client
+
+        with dask_client(scheduler) as client:
             futures = {client.submit(fn, t, pure=False): i for i, t in enumerate(tasks)}
             for k, fut in enumerate(dask_completed(futures), 1):
                 results[futures[fut]] = fut.result()

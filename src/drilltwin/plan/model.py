@@ -24,7 +24,6 @@ from pathlib import Path
 from typing import Annotated, Literal
 
 import numpy as np
-import yaml
 from pydantic import Field, ValidationError, field_validator, model_validator
 
 from drilltwin.config import (
@@ -37,28 +36,33 @@ from drilltwin.config import (
     RigLimits,
     StringSectionConfig,
 )
+from drilltwin.config.loading import read_yaml
 from drilltwin.config.types import (
-    AngularSpeed,
     ConfigModel,
-    Force,
-    Length,
-    NonNegativeForce,
-    NonNegativeLength,
-    Pressure,
-    PressureGradient,
-    Time,
+    Depth,
+    DepthInterval,
+    Duration,
+    FormationGradient,
+    HoleDiameter,
+    Modulus,
+    NonNegativeHookLoad,
+    RotarySpeed,
+    TimeStep,
+    Wob,
     quantity,
     with_field_unit,
 )
 from drilltwin.physics.buckling import STANDARD_GRAVITY_M_S2
 from drilltwin.physics.drillstring import Lumping, SectionKind
 from drilltwin.physics.drillstring import Section as PhysicsSection
-from drilltwin.units import QuantityError
+from drilltwin.units import QuantityError, shown
 
 __all__ = ["Costs", "Design", "Parameters", "Plan", "PlanBit", "PlanLayer", "PlanString", "Prognosis",
            "Section", "SimulationSettings", "StrengthLog", "TripWindow", "Uncertainty", "load_plan"]
 
-NonNegativeDensity = quantity("density", allow_zero=True)
+DensityMargin = quantity("density", allow_zero=True, high=500.0, unit="sg")
+MAX_PRICE = 1e9
+"""Highest price or day rate of a plan [currency] (the money fields are bare numbers)."""
 POLICIES = ("road-map", "fixed", "static", "nmpc")
 CLOSED_LOOP = ("static", "nmpc")
 
@@ -66,9 +70,9 @@ CLOSED_LOOP = ("static", "nmpc")
 class Section(ConfigModel):
     """The hole section to plan: measured depths from top to base [m] and hole size [m]."""
 
-    top: NonNegativeLength = Field(description="Section top (casing shoe drilled out) [m], >= 0")
-    base: Length = Field(description="Section total depth [m], > top")
-    hole_size: Length = Field(description="Hole (bit) size [m], > 0")
+    top: Depth = Field(description="Section top (casing shoe drilled out) [m]")
+    base: DepthInterval = Field(description="Section total depth [m], > top")
+    hole_size: HoleDiameter = Field(description="Hole (bit) size [m]")
 
     @model_validator(mode="after")
     def _base_below_top(self) -> Section:
@@ -84,8 +88,8 @@ class Section(ConfigModel):
 class PlanLayer(FormationLayer):
     """A prognosed layer; mu overrides the bit's bit-rock friction in this layer."""
 
-    mu: float | None = Field(None, ge=0, le=2, description="Bit-rock friction μ in this layer [-], 0..2 "
-                                                           "(default: the bit's)")
+    mu: float | None = Field(None, strict=True, ge=0, le=2, description="Bit-rock friction μ in this layer [-], 0..2 "
+                                                                        "(default: the bit's)")
 
 
 class StrengthLog(ConfigModel):
@@ -93,18 +97,21 @@ class StrengthLog(ConfigModel):
     correlation (see `drilltwin.plan._prognosis`), binned into layers of layer_thickness; the
     Detournay ε and σ of a layer are the stated multiples of its median UCS."""
 
-    path: str = Field(min_length=1, description="LAS file, relative to the plan file")
-    curve: str = Field(min_length=1, description="Mnemonic of the UCS or sonic (DT) curve")
+    path: str = Field(min_length=1, max_length=1000, description="LAS file, relative to the plan file")
+    curve: str = Field(min_length=1, max_length=100, description="Mnemonic of the UCS or sonic (DT) curve")
     kind: Literal["ucs", "sonic"] = Field(description="'ucs' (a pressure) or 'sonic' (slowness, us/ft or us/m)")
     correlation: Literal["horsrud-2001", "mcnally-1987", "gamma-switch"] | None = Field(
         None, description="Sonic-to-UCS correlation (sonic logs only)")
-    gamma_curve: str | None = Field(None, description="Gamma-ray mnemonic (gamma-switch only)")
-    gamma_clean: float | None = Field(None, ge=0, description="GR of clean sand [gAPI] (gamma-switch only)")
-    gamma_shale: float | None = Field(None, gt=0, description="GR of pure shale [gAPI] (gamma-switch only)")
-    layer_thickness: Length = Field(description="Thickness of the layers the log is binned into [m], > 0")
-    epsilon_per_ucs: float = Field(gt=0, description="ε / UCS [-], > 0 (Richard et al. 2012 find ε ≈ UCS "
-                                                     "in scratch tests)")
-    sigma_per_ucs: float = Field(gt=0, description="σ / UCS [-], > 0")
+    gamma_curve: str | None = Field(None, max_length=100, description="Gamma-ray mnemonic (gamma-switch only)")
+    gamma_clean: float | None = Field(None, strict=True, ge=0, le=1000,
+                                      description="GR of clean sand [gAPI], 0..1000 (gamma-switch only)")
+    gamma_shale: float | None = Field(None, strict=True, gt=0, le=1000,
+                                      description="GR of pure shale [gAPI], 0 < GR <= 1000 (gamma-switch only)")
+    layer_thickness: DepthInterval = Field(description="Thickness of the layers the log is binned into [m]")
+    epsilon_per_ucs: float = Field(strict=True, gt=0, le=100,
+                                   description="ε / UCS [-], 0 < ratio <= 100 (Richard et al. 2012 find ε ≈ UCS in "
+                                               "scratch tests)")
+    sigma_per_ucs: float = Field(strict=True, gt=0, le=100, description="σ / UCS [-], 0 < ratio <= 100")
 
     @model_validator(mode="after")
     def _consistent(self) -> StrengthLog:
@@ -124,8 +131,10 @@ class StrengthLog(ConfigModel):
 class Prognosis(ConfigModel):
     """The formation ahead of the bit: contiguous layers, or a strength log."""
 
-    layers: list[PlanLayer] | None = Field(None, min_length=1, description="Layers from the top down, each "
-                                                                            "top equal to the base above")
+    layers: list[PlanLayer] | None = Field(None, min_length=1, max_length=10_000, description="Layers from the "
+                                                                                             "top down, each top "
+                                                                                             "equal to the base "
+                                                                                             "above")
     log: StrengthLog | None = Field(None, description="A LAS strength or sonic log instead of layers")
 
     @field_validator("layers")
@@ -149,16 +158,16 @@ class Prognosis(ConfigModel):
 class PlanBit(BitConfig):
     """A candidate bit: the Detournay bit, its price and its life on bottom."""
 
-    name: str = Field(min_length=1, description="Bit name")
-    price: float = Field(gt=0, description="Price of one bit [currency], > 0")
-    life: Time | None = Field(None, description="Time on bottom before it is pulled [s], > 0 (default: "
-                                                "it drills the section)")
+    name: str = Field(min_length=1, max_length=200, description="Bit name")
+    price: float = Field(strict=True, gt=0, le=MAX_PRICE, description="Price of one bit [currency], 0 < price <= 1e9")
+    life: Duration | None = Field(None, description="Time on bottom before it is pulled [s] (default: it drills "
+                                                    "the section)")
 
 
 class PipeToSurface(StringSectionConfig):
     """The pipe from the top of the BHA to surface: its length follows the bit depth."""
 
-    length: Length | None = Field(None, description="Not given: set from the bit depth")
+    length: DepthInterval | None = Field(None, description="Not given: set from the bit depth")
 
     @field_validator("length")
     @classmethod
@@ -176,13 +185,14 @@ def _buoyed(sections: list[PhysicsSection], mud_density_kg_m3: float) -> np.ndar
 class PlanString(ConfigModel):
     """A candidate string: the BHA from the bit upward, then pipe to surface."""
 
-    name: str = Field(min_length=1, description="String name")
-    bha: list[StringSectionConfig] = Field(min_length=1, description="BHA sections from the bit upward")
+    name: str = Field(min_length=1, max_length=200, description="String name")
+    bha: list[StringSectionConfig] = Field(min_length=1, max_length=100, description="BHA sections from the bit "
+                                                                                     "upward")
     pipe: PipeToSurface = Field(description="Pipe to surface (item or geometry, no length)")
-    damping_ratio: float = Field(ge=0, lt=1, description="Structural damping ratio ζ [-], 0 <= ζ < 1")
+    damping_ratio: float = Field(strict=True, ge=0, lt=1, description="Structural damping ratio ζ [-], 0 <= ζ < 1")
     lumping: Lumping = Field(Lumping.BHA_THIRD_PIPE, description="Inertia at the bit: 'bha' or 'bha+third-pipe'")
-    youngs_modulus: Pressure | None = Field(None, description="Young's modulus E for all sections [Pa], > 0")
-    shear_modulus: Pressure | None = Field(None, description="Shear modulus G for all sections [Pa], > 0")
+    youngs_modulus: Modulus | None = Field(None, description="Young's modulus E for all sections [Pa]")
+    shear_modulus: Modulus | None = Field(None, description="Shear modulus G for all sections [Pa]")
 
     @property
     def bha_length_m(self) -> float:
@@ -225,9 +235,10 @@ class Costs(ConfigModel):
     """Rig rate and trip time (Bourgoyne et al. 1986, Applied Drilling Engineering, Eq. 1.16:
     cost = bits + rig rate × (drilling + trip time))."""
 
-    currency: str = Field("USD", min_length=1, description="Currency of the money fields")
-    rig_day_rate: float = Field(gt=0, description="Spread rate of the rig [currency per day], > 0")
-    trip_time_per_1000m: Time = Field(description="Round-trip time per 1000 m of bit depth [s], > 0")
+    currency: str = Field("USD", min_length=1, max_length=10, description="Currency of the money fields")
+    rig_day_rate: float = Field(strict=True, gt=0, le=MAX_PRICE,
+                                description="Spread rate of the rig [currency per day], 0 < rate <= 1e9")
+    trip_time_per_1000m: Duration = Field(description="Round-trip time per 1000 m of bit depth [s]")
 
 
 class Parameters(ConfigModel):
@@ -238,13 +249,14 @@ class Parameters(ConfigModel):
     policy: Literal["road-map", "fixed", "static", "nmpc"] = Field("road-map", description=", ".join(POLICIES))
     objective: Literal["mse", "msi", "rop"] = Field("mse", description="Road-map objective: least MSE or MSI, "
                                                                        "or most ROP")
-    margin: float = Field(0.1, ge=0, le=1, description="Stability margin m of the road map [-], 0..1")
-    max_wob: Force | None = Field(None, description="Highest planned WOB [N], <= rig.max_wob (default: it)")
-    min_wob: Force = Field(10e3, description="Lowest WOB to consider [N], > 0")
-    min_rotary_speed: AngularSpeed = Field(40 * math.pi / 30, description="Lowest rotary speed [rad/s], > 0")
-    wob: Force | None = Field(None, description="Held (fixed) or start (static, nmpc) WOB [N], > 0")
-    rotary_speed: AngularSpeed | None = Field(None, description="Held or start rotary speed [rad/s], > 0")
-    stand: Length | None = Field(None, description="Length drilled in closed loop per layer [m] (static, nmpc)")
+    margin: float = Field(0.1, strict=True, ge=0, le=1, description="Stability margin m of the road map [-], 0..1")
+    max_wob: Wob | None = Field(None, description="Highest planned WOB [N], <= rig.max_wob (default: it)")
+    min_wob: Wob = Field(10e3, description="Lowest WOB to consider [N]")
+    min_rotary_speed: RotarySpeed = Field(40 * math.pi / 30, description="Lowest rotary speed [rad/s]")
+    wob: Wob | None = Field(None, description="Held (fixed) or start (static, nmpc) WOB [N]")
+    rotary_speed: RotarySpeed | None = Field(None, description="Held or start rotary speed [rad/s]")
+    stand: DepthInterval | None = Field(None, description="Length drilled in closed loop per layer [m] "
+                                                          "(static, nmpc)")
 
     @model_validator(mode="after")
     def _policy_inputs(self) -> Parameters:
@@ -262,32 +274,35 @@ class Parameters(ConfigModel):
 class Design(ConfigModel):
     """String-design factors (API RP 7G; see the module docstring)."""
 
-    bha_design_factor: float = Field(1.15, ge=1, le=2, description="Buoyed BHA weight / WOB [-], 1..2 "
-                                                                   "(buoyancy-factor method, 1.1-1.15 usual)")
-    allowable_tension_fraction: float = Field(0.9, gt=0, le=1, description="Allowable tension / tube yield "
-                                                                           "load [-], 0..1 (API RP 7G: 0.9)")
-    margin_of_overpull: NonNegativeForce = Field(0.0, description="Overpull kept in reserve [N], >= 0")
+    bha_design_factor: float = Field(1.15, strict=True, ge=1, le=2,
+                                     description="Buoyed BHA weight / WOB [-], 1..2 (buoyancy-factor method, "
+                                                 "1.1-1.15 usual)")
+    allowable_tension_fraction: float = Field(0.9, strict=True, gt=0, le=1,
+                                              description="Allowable tension / tube yield load [-], 0..1 "
+                                                          "(API RP 7G: 0.9)")
+    margin_of_overpull: NonNegativeHookLoad = Field(0.0, description="Overpull kept in reserve [N]")
 
 
 class TripWindow(ConfigModel):
     """The open hole below the casing shoe and its pressure window, for the trip-speed envelope."""
 
-    casing_inner_diameter: Length = Field(description="Casing inner diameter above the shoe [m], >= hole size")
-    shoe: NonNegativeLength | None = Field(None, description="Casing shoe depth [m] (default: section.top)")
-    pore_pressure_gradient: PressureGradient = Field(description="Pore-pressure gradient [Pa/m], > 0")
-    fracture_gradient: PressureGradient = Field(description="Fracture gradient [Pa/m], > pore gradient")
-    margin: NonNegativeDensity = Field(0.0, description="Equivalent-density margin kept to both [kg/m³], >= 0")
+    casing_inner_diameter: HoleDiameter = Field(description="Casing inner diameter above the shoe [m], "
+                                                            ">= hole size")
+    shoe: Depth | None = Field(None, description="Casing shoe depth [m] (default: section.top)")
+    pore_pressure_gradient: FormationGradient = Field(description="Pore-pressure gradient [Pa/m]")
+    fracture_gradient: FormationGradient = Field(description="Fracture gradient [Pa/m], > pore gradient")
+    margin: DensityMargin = Field(0.0, description="Equivalent-density margin kept to both [kg/m³]")
     open_end: bool = Field(False, description="Mud may rise inside the string (no float)")
-    depths: int = Field(6, ge=2, le=50, description="Bit depths of the envelope [-], 2..50")
+    depths: int = Field(6, strict=True, ge=2, le=50, description="Bit depths of the envelope [-], 2..50")
 
 
 class SimulationSettings(ConfigModel):
     """Each layer's verification run of the full RGD simulator."""
 
-    time_step: Time = Field(5e-3, description="Integration step [s], > 0 (8 ms converged)")
-    duration: Time = Field(60.0, description="Simulated time per layer [s], > settle")
-    settle: Time = Field(20.0, description="Start-up left out of the averages [s], > 0")
-    perturbation: float = Field(0.05, ge=0, lt=1, description="Bit-speed kick at t = 0 [-], 0 <= p < 1")
+    time_step: TimeStep = Field(5e-3, description="Integration step [s] (8 ms converged)")
+    duration: Duration = Field(60.0, description="Simulated time per layer [s], > settle")
+    settle: Duration = Field(20.0, description="Start-up left out of the averages [s]")
+    perturbation: float = Field(0.05, strict=True, ge=0, lt=1, description="Bit-speed kick at t = 0 [-], 0 <= p < 1")
 
     @model_validator(mode="after")
     def _ordered(self) -> SimulationSettings:
@@ -301,7 +316,7 @@ class LogNormal(ConfigModel):
     """Factor with mean 1 and coefficient of variation cv: ln X ~ N(−s²/2, s²), s² = ln(1 + cv²)."""
 
     distribution: Literal["lognormal"]
-    cv: float = Field(gt=0, le=2, description="Coefficient of variation [-], 0 < cv <= 2")
+    cv: float = Field(strict=True, gt=0, le=2, description="Coefficient of variation [-], 0 < cv <= 2")
 
     def sample(self, rng: np.random.Generator, size: int) -> np.ndarray:
         s = math.sqrt(math.log1p(self.cv ** 2))
@@ -312,8 +327,8 @@ class Uniform(ConfigModel):
     """Factor uniform on [low, high], 0 < low < high."""
 
     distribution: Literal["uniform"]
-    low: float = Field(gt=0, description="Lowest factor [-], > 0")
-    high: float = Field(gt=0, description="Highest factor [-], > low")
+    low: float = Field(strict=True, gt=0, le=10, description="Lowest factor [-], 0 < low <= 10")
+    high: float = Field(strict=True, gt=0, le=10, description="Highest factor [-], low < high <= 10")
 
     @model_validator(mode="after")
     def _ordered(self) -> Uniform:
@@ -329,9 +344,9 @@ class Triangular(ConfigModel):
     """Factor triangular on [low, high] with the given mode, 0 < low <= mode <= high, low < high."""
 
     distribution: Literal["triangular"]
-    low: float = Field(gt=0, description="Lowest factor [-], > 0")
-    mode: float = Field(gt=0, description="Most likely factor [-], low..high")
-    high: float = Field(gt=0, description="Highest factor [-], > low")
+    low: float = Field(strict=True, gt=0, le=10, description="Lowest factor [-], 0 < low <= 10")
+    mode: float = Field(strict=True, gt=0, le=10, description="Most likely factor [-], low..high")
+    high: float = Field(strict=True, gt=0, le=10, description="Highest factor [-], low < high <= 10")
 
     @model_validator(mode="after")
     def _ordered(self) -> Triangular:
@@ -364,11 +379,11 @@ class Uncertainty(ConfigModel):
 class Plan(ConfigModel):
     """A complete well plan (see the module docstring)."""
 
-    name: str = Field(min_length=1, description="Plan name")
+    name: str = Field(min_length=1, max_length=200, description="Plan name")
     section: Section
     prognosis: Prognosis
-    bits: list[PlanBit] = Field(min_length=1, description="Candidate bits")
-    strings: list[PlanString] = Field(min_length=1, description="Candidate strings")
+    bits: list[PlanBit] = Field(min_length=1, max_length=100, description="Candidate bits")
+    strings: list[PlanString] = Field(min_length=1, max_length=100, description="Candidate strings")
     rig: RigLimits
     mud: MudConfig
     costs: Costs
@@ -511,7 +526,7 @@ def _describe(error: dict) -> str:
     if not error["loc"] and cause is not None:
         return str(cause)
     if isinstance(cause, QuantityError):
-        return f"{path} = {cause.value!r}: {cause.reason}"
+        return f"{path} = {shown(cause.value)}: {cause.reason}"
     if cause is not None:
         return f"{path}: {cause}"
     if error["type"] == "missing":
@@ -519,8 +534,8 @@ def _describe(error: dict) -> str:
     if error["type"] == "extra_forbidden":
         return f"{path}: unknown field"
     value = error["input"]
-    shown = "" if isinstance(value, (dict, list)) else f" = {value!r}"
-    return f"{path}{shown}: {error['msg']}"
+    given = "" if isinstance(value, (dict, list)) else f" = {shown(value)}"
+    return f"{path}{given}: {error['msg']}"
 
 
 def _merge(base: dict, over: dict) -> dict:
@@ -534,11 +549,9 @@ def _merge(base: dict, over: dict) -> dict:
 def _read(path: Path, source: str, seen: frozenset = frozenset()) -> dict:
     """The YAML mapping of a plan file, on top of the file it `extends` (relative to it)."""
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except yaml.YAMLError as exc:
-        raise ConfigError(source, [f"{path.name}: not valid YAML: {exc}"]) from None
-    except OSError as exc:
-        raise ConfigError(source, [f"cannot read {path}: {exc.strerror}"]) from None
+        data = read_yaml(path)
+    except ConfigError as exc:
+        raise ConfigError(source, [f"{path.name}: {p}" for p in exc.problems]) from None
     if not isinstance(data, dict):
         raise ConfigError(source, [f"{path.name}: expected a mapping of plan fields, got {type(data).__name__}"])
     parent = data.pop("extends", None)

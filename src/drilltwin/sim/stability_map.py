@@ -95,9 +95,11 @@ def stability_map(case: MapCase, wob_n: Sequence[float], omega_rad_s: Sequence[f
     omegas = np.asarray(omega_rad_s, float)
     rows: list[list[tuple] | None] = [None] * wobs.size
     if scheduler:
-        from dask.distributed import Client, as_completed
+        from dask.distributed import as_completed
 
-        with Client(scheduler) as client:
+        from .cluster import dask_client
+
+        with dask_client(scheduler) as client:
             futures = {client.submit(_row, case, float(w), omegas.tolist(), pure=False): i for i, w in enumerate(wobs)}
             for k, fut in enumerate(as_completed(futures), 1):
                 rows[futures[fut]] = fut.result()

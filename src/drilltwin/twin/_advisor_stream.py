@@ -5,11 +5,13 @@ when at least `min_coverage` of the window's frames carry it, its missing sample
 linear interpolation in time (a dropped sample is not a zero); the others are left out, and
 the facts that need them are unknown. The knowledge base's advisories for the window are
 returned when they are new: not reported by the previous evaluation (an advisory that stays
-true is said once, and again after it has cleared).
+true is said once, and again after it has cleared). An advisor that fails (an internal error)
+goes to the log and is counted in `skipped`; the frames go on without its advice.
 """
 
 from __future__ import annotations
 
+import logging
 import math
 from collections import Counter, deque
 
@@ -23,6 +25,8 @@ from ._hub_buffers import Ring
 
 MIN_FRAMES = 9
 """The advisor's shortest window [frames] (advisory.facts.Window)."""
+
+log = logging.getLogger(__name__)
 
 NAMES = (*CHANNELS, *DERIVED_TRACKS)
 _COLUMN = {name: j for j, name in enumerate(NAMES)}
@@ -69,7 +73,12 @@ class AdvisorStream:
             self.skipped[f"window refused: {exc}"] += 1
             return None
         self.runs += 1
-        reported = advise(self.kb, derive_facts(window))
+        try:
+            reported = advise(self.kb, derive_facts(window))
+        except Exception:   # the advisor's own failure: the log's, never an advisory; drilling goes on
+            log.exception("the advisor failed on the window ending at t = %.6g s", t_s)
+            self.skipped["advisor failed (internal error, logged)"] += 1
+            return None
         new = [a for a in reported if a.type not in self._active]
         self._active = {a.type for a in reported}
         return new

@@ -15,17 +15,13 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.colors import BoundaryNorm, ListedColormap
+from matplotlib.patches import Patch
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.colors import BoundaryNorm, ListedColormap  # noqa: E402
-from matplotlib.lines import Line2D  # noqa: E402
-from matplotlib.patches import Patch  # noqa: E402
-
-from ..estimate.rig_state import GAP_FACTOR, RigState, gaps  # noqa: E402
-from ..io.store import Store  # noqa: E402
+from .._mpl import plt, save, spanned
+from ..estimate.rig_state import GAP_FACTOR, RigState, gaps
+from ..io.store import Store
 
 MPA = 1e6
 SG = 1000.0
@@ -123,9 +119,8 @@ def _limits(values: np.ndarray, panel: Panel) -> tuple[float, float] | None:
     if panel.scaling == "from0":
         lo = min(0.0, lo)
         hi = max(hi, lo + panel.min_span)
-    elif hi - lo < panel.min_span:
-        mid = (hi + lo) / 2
-        lo, hi = mid - panel.min_span / 2, mid + panel.min_span / 2
+    else:
+        lo, hi = spanned(lo, hi, panel.min_span)
     pad = 0.05 * (hi - lo) if hi > lo else max(abs(hi) * 0.05, 1e-3)
     return lo - pad, hi + pad
 
@@ -256,9 +251,7 @@ def plot_replay(store: Store, well: str, rock: Sequence, path: Path, title: str,
     status = _status(data, rock)
     fig = _plot_time(data, status) if index_kind == "time" else _plot_depth(data, rock, status)
     fig.suptitle(title)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return save(fig, path, dpi=100, tight=False)
 
 
 def _plot_time(data: _Data, status: dict[str, str | None]):
@@ -316,12 +309,11 @@ def _plot_depth(data: _Data, rock: Sequence, status: dict[str, str | None]):
     else:
         _note(rock_ax, status[ROCK_PANEL])
     if status[SLOPE_PANEL] is None:
+        labels = {True: "valid window", False: "refused (outside the bounds)"}
         for w in rock:
             style = {"color": "k", "lw": 2} if w.consistent else {"color": "0.6", "lw": 1.5, "ls": ":"}
-            slope_ax.plot([w.mu_gamma] * 2, [w.top_m, w.base_m], **style)
-        slope_ax.legend(handles=[Line2D([], [], color="k", lw=2, label="valid window"),
-                                 Line2D([], [], color="0.6", lw=1.5, ls=":", label="refused (outside the bounds)")],
-                        loc="lower right", fontsize=7)
+            slope_ax.plot([w.mu_gamma] * 2, [w.top_m, w.base_m], label=labels.pop(w.consistent, None), **style)
+        slope_ax.legend(loc="lower right", fontsize=7)
     else:
         _note(slope_ax, status[SLOPE_PANEL])
     if status[STATE_PANEL] is None:

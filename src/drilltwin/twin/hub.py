@@ -268,7 +268,8 @@ class _Well:
 
 class TwinHub:
     """Publish/subscribe state between the twin runtime and its viewers (see the module doc).
-    clock: wall time [s] for audit and stability-map stamps (frames carry their own times)."""
+    clock: the twin's clock [s] (wall time live; the scaled rig clock in the demo) for audit and
+    stability-map stamps, so that they read on the advisories' clock (frames carry their own times)."""
 
     def __init__(self, settings: HubSettings = HubSettings(), clock: Callable[[], float] = time.time):
         self.settings, self._clock = settings, clock

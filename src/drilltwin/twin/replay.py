@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from ..config import Scenario
+from ..display import in_system
 from ..estimate.rig_state import RigState, RigStateSettings, breakdown, classify_rig_states
 from ..io.channels import CHANNELS, DERIVED, EKF, RIG_STATE, TRACKS, WELL_OPS, Frame
 from ..io.read import read_log
@@ -44,6 +45,7 @@ from ..io.wits0 import ParseReport, parse_lines, read_capture_lines
 from ._replay_rock import RockWindow, rock_strength
 from .hub import TwinHub
 from .runtime import Twin, TwinSettings, TwinSummary
+from ..io.folders import output_folder
 
 REPLAY_FLUSH_FRAMES = 2000
 """Frames per store flush in a replay (a live feed flushes more often, see TwinSettings)."""
@@ -113,7 +115,7 @@ def read_recording(path: str | Path, fmt: str = "auto", *, csv_preset: str | Non
     fmt = _format(path, fmt)
     if fmt == "wits0":
         report = ParseReport()
-        frames = _merged(parse_lines(read_capture_lines(path), report=report, source=path.name))
+        frames = _merged(parse_lines(read_capture_lines(path, report), report=report, source=path.name))
         return Recording(frames, "time", path, fmt, f"WITS0 parse report: {report.as_dict()}", path.stem)
     log = read_log(path, fmt=fmt, channels=channels, preset=csv_preset, time_origin_s=time_origin_s)
     return Recording(_merged(log.frames()), log.index_kind, path, fmt, log.report.summary(), log.well_name)
@@ -252,19 +254,21 @@ async def play(recording: Recording, twin: Twin, pace: float | None = None) -> N
     twin.flush()
 
 
-def write_tracks(store: Store, well: str, path: Path) -> Path:
+def write_tracks(store: Store, well: str, path: Path, units: str = "si") -> Path:
     """The stored tracks (TRACK_COLUMNS present in the store) as CSV, one row per time stamp
-    (UNIX s; for a depth log the replayed drilling time), SI."""
+    (UNIX s; for a depth log the replayed drilling time), in SI or, with units="field", in
+    oilfield units (drilltwin.display.in_system); each header names its unit."""
     tracks = store.samples(well, [c for c in TRACK_COLUMNS if c in store.channels()])
     present = {k: t for k, t in tracks.items() if t.index.size}
     index = np.unique(np.concatenate([t.index for t in present.values()])) if present else np.array([])
     with path.open("w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["time [s]"] + [f"{k} [{t.unit}]" for k, t in present.items()])
+        shown = {k: in_system(t.unit, units) for k, t in present.items()}
+        w.writerow(["time [s]"] + [f"{k} [{shown[k][0]}]" for k in present])
         columns = []
-        for t in present.values():
+        for k, t in present.items():
             col = np.full(index.shape, np.nan)
-            col[np.searchsorted(index, t.index)] = t.values
+            col[np.searchsorted(index, t.index)] = t.values * shown[k][1]
             columns.append(col)
         for i, x in enumerate(index):
             w.writerow([repr(float(x))] + ["" if math.isnan(c[i]) else repr(float(c[i])) for c in columns])
@@ -279,17 +283,19 @@ def run_replay(path: str | Path, out_dir: Path, *, fmt: str = "auto", pace: floa
                scenario: Scenario | None = None, store_url: str | None = None, well: str | None = None,
                window_m: float = 25.0, csv_preset: str | None = None, channels: str | Path | None = None,
                bit_size_m: float | None = None, max_frames: int | None = None,
-               rig_state_settings: RigStateSettings = RigStateSettings(), plot: bool = True) -> ReplayResult:
+               rig_state_settings: RigStateSettings = RigStateSettings(), plot: bool = True,
+               units: str = "si") -> ReplayResult:
     """Replay `path` into the store (default a SQLite file twin.db in out_dir) and write
     tracks.csv and replay.png in out_dir; bit_size_m [m] is used when the file logs no bit size;
     max_frames: replay only the first so many frames (a quick look; the notes say so);
-    rig_state_settings: the classifier's thresholds; see the module docstring."""
+    rig_state_settings: the classifier's thresholds; units: of tracks.csv, si or field; see the
+    module docstring."""
     if not (math.isfinite(window_m) and window_m > 0):
         raise ValueError(f"window_m = {window_m!r}: valid range > 0 m")
     if max_frames is not None and not (isinstance(max_frames, int) and max_frames >= 2):
         raise ValueError(f"max_frames = {max_frames!r}: valid range integer >= 2, or None (every frame)")
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    output_folder(out_dir)
     t0 = time.perf_counter()
     recording = read_recording(path, fmt, csv_preset=csv_preset, channels=channels)
     if not recording.frames:
@@ -315,13 +321,14 @@ def run_replay(path: str | Path, out_dir: Path, *, fmt: str = "auto", pace: floa
         store_url = f"sqlite:///{db}"
     store = open_store(store_url)
     with store:
-        settings = TwinSettings(name, flush_every=REPLAY_FLUSH_FRAMES, description=f"replay of {recording.path.name}")
+        settings = TwinSettings(name, flush_every=REPLAY_FLUSH_FRAMES, description=f"replay of {recording.path.name}",
+                                live_feed=False)
         twin = Twin(scenario, store, TwinHub(), settings)
         asyncio.run(play(recording, twin, pace))
         store_rig_states(store, name, recording, codes)
         zeta = None if scenario is None else scenario.bit.xi
         rock, n_points = rock_strength(store, name, bit_size_m, window_m, zeta)
-        tracks = write_tracks(store, name, out_dir / "tracks.csv")
+        tracks = write_tracks(store, name, out_dir / "tracks.csv", units)
         depth = store.samples(name, "hole_depth")["hole_depth"].values
         depth_range = (float(depth.min()), float(depth.max())) if depth.size else None
         notes = [*cut, NO_BIT_SIZE_NOTE if bit_note is None else bit_note, *hole_notes,

@@ -34,7 +34,12 @@ a refused write or a lost rig link disengages it: no more set points, the rig is
 message is lost), and an alarm advisory says why. Only a new `engage` re-arms it.
 
 Restart: on start the twin reads the store's `last_index` of the well and skips frames up to
-it (already stored), so a restarted twin resumes without duplicates.
+it (already stored), so a restarted twin resumes without duplicates. Only an index at most
+MAX_AHEAD_S ahead of the clock is trusted (STORE_AHEAD alarm otherwise).
+
+Feed clock: a frame far ahead of the clock, or after a jump of the feed's clock, is quarantined
+(counted in the summary's `skipped`, FEED_CLOCK_JUMP alarm), never stored as the high-water
+mark; the rule is in twin/feed_clock.py.
 """
 
 from __future__ import annotations
@@ -69,7 +74,9 @@ from ..io.channels import Frame
 from ..io.advisory import Advisory
 from ..io.store import SetPointRecord, Store
 from ..io.wits0_net import Wits0Client
+from ..io.wits0 import MAX_AHEAD_S
 from .derived import DerivedSettings, StickSlipMonitor
+from .feed_clock import FeedClock, span, when
 from .frame_tracks import FrameTracks
 from .hub import DERIVED as HUB_DERIVED
 from .hub import Actions, ControllerState, TwinHub
@@ -138,7 +145,9 @@ class TwinSettings:
     flush_period_s, watch_period_s, heartbeat_period_s: wall time between flushes of a
     slow feed, watchdog checks and rig heartbeats [s]; epsilon_level: probability of the ε
     interval [-]; actor: who the controller's proposals are logged as; description: of the
-    well in the store (default: the scenario's name)."""
+    well in the store (default: the scenario's name); live_feed: frames come as the rig sends
+    them, so a jump of their clock is watched (twin/feed_clock.py; False for a recording sorted
+    in time, where only frames far ahead of the clock are quarantined)."""
 
     well: str
     control_period_s: float = 5.0
@@ -149,6 +158,7 @@ class TwinSettings:
     epsilon_level: float = 0.95
     actor: str = "auto-driller"
     description: str = ""
+    live_feed: bool = True
 
     def __post_init__(self) -> None:
         if not (isinstance(self.well, str) and self.well.strip()):
@@ -267,10 +277,13 @@ class Twin:
         self._last_flush = time.monotonic()
         self._gaps_reported = (0, 0)       # gaps whose loss / whose return was reported
         self._track = _Track()
+        self.feed_clock = FeedClock(watch_jumps=settings.live_feed)
         self._new_frame = asyncio.Event()
         self._tasks: set[asyncio.Task] = set()
         self._prepare_store()
-        self.resume_after = store.last_index(self.well)
+        top = store.last_index(self.well)
+        self.resume_after = store.last_index(self.well, before=clock() + MAX_AHEAD_S)   # only plausible ones
+        self._stored_ahead = top if top != self.resume_after else None
         hub.register_actions(self.well, Actions(self.engage, self.disengage, self.propose_setpoints, self.take_manual))
 
     def _prepare_store(self) -> None:
@@ -283,6 +296,10 @@ class Twin:
         if self.resume_after is not None:
             self.advise("info", "RESUMED", f"resuming well {self.well!r}: samples up to index "
                         f"{self.resume_after:.6g} are in the store; later frames are taken from here", 1.0)
+        if self._stored_ahead is not None:
+            self.advise("alarm", "STORE_AHEAD", f"the store holds samples of well {self.well!r} up to "
+                        f"{when(self._stored_ahead)}, more than {span(MAX_AHEAD_S)} ahead of the twin's clock: "
+                        "not trusted as the resume point", 1.0)
         for job in (self._watch_loop(), self._heartbeat_loop(), self._control_loop()):
             self._spawn(job)
         self._publish_controller("disengaged")
@@ -319,16 +336,25 @@ class Twin:
     # --- ingest -----------------------------------------------------------------------------
     def ingest(self, frame: Frame, received_wall_s: float | None = None) -> None:
         """Take one frame: store it with its derived tracks and estimate, publish it, let the
-        envelope see it and wake the control loop. received_wall_s: time.perf_counter() when
+        envelope see it and wake the control loop; unless the feed's clock (twin.feed_clock)
+        quarantines it, or holds it after a jump. received_wall_s: time.perf_counter() when
         it arrived (for the latency figures; default now)."""
         wall = time.perf_counter() if received_wall_s is None else received_wall_s
         track = self._track
         if self.resume_after is not None and frame.time_s <= self.resume_after:
             track.skipped["already in the store (resumed)"] += 1
             return
-        if track.last_time is not None and frame.time_s <= track.last_time:
-            track.skipped["not after the previous frame"] += 1
-            return
+        verdict = self.feed_clock.check(frame, self.clock())     # a frame ahead or a jumped clock is quarantined
+        track.skipped.update(verdict.skipped)
+        for severity, code, message in verdict.notices:
+            self.advise(severity, code, message, 1.0)
+        for taken in verdict.take:
+            self._take(taken, wall)
+
+    def _take(self, frame: Frame, wall: float) -> None:
+        """Store a frame that the feed's clock allows, with its tracks; publish it; let the
+        envelope see it; wake the control loop."""
+        track = self._track
         now = self.clock()
         result = self.tracks(frame, track.last_time)
         derived = result.tracks
@@ -514,9 +540,9 @@ class Twin:
                 continue
             try:
                 proposal = await self._ask(self.controller.propose, now, reading)
-            except Exception as exc:   # a failing policy must not leave the rig commanded by nobody
-                log.exception("policy %s failed", self.controller.name)
-                await self._halt((f"the {self.controller.name} policy failed: {type(exc).__name__}: {exc}",))
+            except Exception:   # a failing policy must not leave the rig commanded by nobody
+                log.exception("policy %s failed", self.controller.name)   # the traceback: the log's, not the driller's
+                await self._halt((f"the {self.controller.name} policy failed (internal error, in the twin's log)",))
                 continue
             if not self.engaged or self.manual:        # disengaged (or taken over) while the policy thought
                 continue
@@ -534,8 +560,8 @@ class Twin:
             try:
                 self.hub.publish_stability_map(self.well, smap[0], (cmd.wob_n, cmd.rotary_speed_rad_s),
                                                boundary=smap[1])
-            except ValueError as exc:   # the map is for the dashboard: drilling goes on without it
-                self.advise("info", "NO_STABILITY_MAP", f"the regime map was not published: {exc}", 1.0)
+            except ValueError:   # an internal error; the map is for the dashboard: drilling goes on without it
+                log.exception("the regime map was not published")
 
     # --- deciding and writing ---------------------------------------------------------------
     async def _decide(self, proposal: Proposal, now: float, actor: str, received_wall_s: float | None,
@@ -573,8 +599,7 @@ class Twin:
                            self.well, {"wob_n": proposal.command.wob_n, "omega_rad_s": proposal.command.rotary_speed_rad_s})
             if self._refused_in_row == REFUSALS_ALARM:
                 self.advise("alarm", "ENVELOPE_REFUSING", f"the envelope refused the last {REFUSALS_ALARM} proposals; "
-                            f"the rig holds {decision.command.wob_n / 1e3:.1f} kN, "
-                            f"{decision.command.rotary_speed_rad_s:.2f} rad/s: {'; '.join(reasons)}", 1.0,
+                            f"the rig holds {decision.command}: {'; '.join(reasons)}", 1.0,
                             ("a held set point may itself be outside a limit; the driller may need to act",))
         if self.controller is not None and self.engaged and not self.manual:
             await self._ask(self.controller.applied, decision.command, ok and applied_to_policy)
@@ -681,8 +706,7 @@ class Twin:
         self.envelope.expect_proposals(now, not manual)
         who = "manual driving taken" if manual else "auto-driller engaged"
         self.advise("info", "MANUAL_DRIVING" if manual else "AUTODRILLER_ENGAGED",
-                    f"{who} by {user} at W = {command.wob_n / 1e3:.1f} kN, "
-                    f"{command.rotary_speed_rad_s * 60 / (2 * math.pi):.0f} rpm", 1.0)
+                    f"{who} by {user} at {command}", 1.0)
         self._publish_controller("manual" if manual else "engaged")
         self.hub.publish_setpoints(self.well, now, command.wob_n, command.rotary_speed_rad_s, "rig")
         return Decision(True, command, (), Status.ACCEPTED)
@@ -717,7 +741,8 @@ class Twin:
         lat = np.array(t.latencies)
         gaps = 0 if self.feed is None else len(self.feed.gaps)
         return TwinSummary(
-            self.well, self.frames, dict(t.skipped | self.tracks.all_skipped()), self.acknowledged, drilled, elapsed,
+            self.well, self.frames, dict(t.skipped | self.tracks.all_skipped() | self.feed_clock.held()),
+            self.acknowledged, drilled, elapsed,
             drilled / elapsed if elapsed > 0 else None, t.stick_slip_s, self.proposals, self.accepted, self.refused,
             self.changes, list(t.alarms), dict(t.advisories), gaps, float(np.median(lat)) if lat.size else None,
             float(np.percentile(lat, 99)) if lat.size else None,

@@ -461,29 +461,26 @@ def _json(result: dict) -> str:
 def plot_score(result: dict, path: Path) -> Path:
     """The run's timeline: hole depth, WOB (surface and set point), rotary speed, standpipe
     pressure and pit gain over rig time, events (dashed) and alarms (red)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .._mpl import plt, save
 
     tl = {k: np.asarray(v) for k, v in result["timeline"].items()}
     t = tl["t_s"] / 60
     fig, axes = plt.subplots(4, 1, figsize=(10, 9), sharex=True)
     axes[0].plot(t, tl["hole_depth_m"], color="k")
-    axes[0].set_ylabel("hole depth (m)")
+    axes[0].set_ylabel("hole depth [m]")
     axes[0].invert_yaxis()
     axes[1].plot(t, tl["wob_n"] / 1e3, label="surface WOB", lw=0.8)
     axes[1].plot(t, tl["wob_setpoint_n"] / 1e3, label="set point", color="C1")
-    axes[1].set_ylabel("WOB (kN)")
+    axes[1].set_ylabel("WOB [kN]")
     axes[1].legend(loc="lower right", fontsize=8)
     axes[2].plot(t, tl["rotary_speed_rad_s"] * RPM, color="C2")
-    axes[2].set_ylabel("rotary speed (rpm)")
-    axes[3].plot(t, tl["standpipe_pressure_pa"] / 1e5, color="C4", label="standpipe (bar)")
+    axes[2].set_ylabel("rotary speed [rpm]")
+    axes[3].plot(t, tl["standpipe_pressure_pa"] / 1e5, color="C4", label="standpipe [bar]")
     twin = axes[3].twinx()
-    twin.plot(t, tl["pit_gain_m3"], color="C5", label="pit gain (m³)")
-    twin.set_ylabel("pit gain (m³)")
-    axes[3].set_ylabel("standpipe (bar)")
-    axes[3].set_xlabel("rig time from the start (min)")
+    twin.plot(t, tl["pit_gain_m3"], color="C5", label="pit gain [m³]")
+    twin.set_ylabel("pit gain [m³]")
+    axes[3].set_ylabel("standpipe pressure [bar]")
+    axes[3].set_xlabel("rig time from the start [min]")
     for mark in result["events"]:
         for ax in axes:
             ax.axvline(mark["t_s"] / 60, color="0.4", ls="--", lw=0.8)
@@ -498,7 +495,4 @@ def plot_score(result: dict, path: Path) -> Path:
     who = by["policy"] or "by hand"
     fig.suptitle(f"{result['scenario']}: {who}, score {result['score']['total']:.0f}/100 ({result['ended']})",
                  fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, path)

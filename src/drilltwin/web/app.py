@@ -13,7 +13,10 @@ Routes:
                                controller, advisories, stability map, audit events
   GET  /api/history?channels=wob,rop&seconds=600[&well=]    time-based rows (null: absent)
   GET  /api/depth_history?channels=wob,rop&metres=100[&well=] depth-based rows
-  POST /api/login {username, password} → {token, user, ttl_s};  POST /api/logout
+  GET  /api/session            {user (null: no live token), anonymous_read}: never refused, so
+                               the page knows whether to show the log-in form
+  POST /api/login {username, password} → {token, user, ttl_s} (429 + Retry-After: too many
+                               failed log-ins);  POST /api/logout
   POST /api/autodriller/engage | /api/autodriller/disengage  {well?}
   POST /api/autodriller/manual {well?}   the driller drives by hand: auto-driller off, the
                                twin writes only /api/setpoints (through the envelope)
@@ -23,9 +26,13 @@ Routes:
             {"type": "batch", "messages": [...]} at most every PUSH_INTERVAL_S, the frames of
             a batch merged per well into {"type": "frames", well, seq, time_s, values: {...}}
             (seq: the frames' numbers; those up to history.seq are in the hello already).
-Acting always needs a bearer token; reading needs one unless auth.config.anonymous_read. A
+Acting always needs a bearer token; so does reading, unless auth.config.anonymous_read (an
+opt-in; anonymous viewers get no audit events, which name users and client addresses). A
 request without a valid token gets 401 (the websocket: an error message and close code
-4401); each refusal is logged and published as a hub audit event.
+4401, and a live websocket is closed so when its token expires or is revoked); too many
+failed log-ins get 429 with Retry-After; each refusal is logged and published as a hub audit
+event. Only requests whose Host names this server (DEFAULT_HOST_NAMES and `host_names`) are
+served, and websockets only from such an Origin: others get 400 (a websocket: 403).
 """
 
 from __future__ import annotations
@@ -34,7 +41,9 @@ import asyncio
 import functools
 import json
 import logging
-from collections.abc import Awaitable, Callable
+import math
+import re
+from collections.abc import Awaitable, Callable, Sequence
 from pathlib import Path
 
 import plotly
@@ -43,6 +52,7 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import FileResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
 from pydantic import BaseModel, Field
+from starlette.datastructures import Headers
 from starlette.websockets import WebSocketDisconnect
 
 from ..control.envelope import Decision
@@ -54,7 +64,7 @@ from ..twin.hub import (
     decision_dict,
     track_column,
 )
-from .auth import Authenticator
+from .auth import Authenticator, RateLimited
 
 log = logging.getLogger(__name__)
 
@@ -63,6 +73,11 @@ PLOTLY_JS = Path(plotly.__file__).parent / "package_data" / "plotly.min.js"
 PUSH_INTERVAL_S = 0.1
 """Least time between two websocket pushes [s]: at most 10 updates a second."""
 HELLO_TIMEOUT_S = 10.0
+RECHECK_S = 1.0
+"""Longest time a websocket is served after its token has expired or been revoked [s]."""
+DEFAULT_HOST_NAMES = ("127.0.0.1", "localhost")
+"""Host names always served (the server listens on loopback only)."""
+_HOST = re.compile(r"(\[[0-9a-f:.]+\]|[a-z0-9](?:[a-z0-9.-]{0,251}[a-z0-9])?)(?::[0-9]{1,5})?")
 DEFAULT_SECONDS, DEFAULT_METRES = 600.0, 100.0
 CSP = ("default-src 'self'; img-src 'self' data:; style-src 'self' 'unsafe-inline'; object-src 'none'; "
        "base-uri 'none'; frame-ancestors 'none'")
@@ -123,11 +138,55 @@ def _span(hello: dict, name: str, default: float) -> float:
     return float(value)
 
 
-def create_app(hub: TwinHub, auth: Authenticator) -> FastAPI:
-    """The dashboard app serving `hub`, with log-in and tokens from `auth`."""
+def host_name(value: str | None) -> str | None:
+    """The lower-case name of a Host header value ("name[:port]"), or None if it is not one."""
+    match = _HOST.fullmatch((value or "").lower())
+    return match.group(1) if match else None
+
+
+class HostGuard:
+    """ASGI middleware: pass on only requests whose Host header, and a websocket's Origin if
+    it has one, name one of `names`; others get 400 naming the value (a websocket: 403)."""
+
+    def __init__(self, app, names: tuple[str, ...]):
+        self.app, self.names = app, names
+
+    def _problem(self, scope) -> str | None:
+        headers = Headers(scope=scope)
+        valid = f"not served here; valid host names: {', '.join(self.names)}"
+        host = headers.get("host", "")
+        if host_name(host) not in self.names:
+            return f"Host {host!r}: {valid}"
+        origin = headers.get("origin")
+        if scope["type"] == "websocket" and origin is not None:
+            scheme, _, rest = origin.partition("://")
+            if scheme.lower() not in ("http", "https") or host_name(rest) not in self.names:
+                return f"Origin {origin!r}: {valid}"
+        return None
+
+    async def __call__(self, scope, receive, send) -> None:
+        problem = self._problem(scope) if scope["type"] in ("http", "websocket") else None
+        if problem is None:
+            await self.app(scope, receive, send)
+            return
+        log.warning("refused %s %s: %s", scope["type"], scope.get("path"), problem)
+        if scope["type"] == "http":
+            await JSONResponse({"detail": problem}, status_code=400)(scope, receive, send)
+        else:  # closing before accepting: the handshake is answered 403
+            await send({"type": "websocket.close", "code": 1008, "reason": problem[:120]})
+
+
+def create_app(hub: TwinHub, auth: Authenticator, host_names: Sequence[str] = ()) -> FastAPI:
+    """The dashboard app serving `hub`, with log-in and tokens from `auth`; `host_names`: names
+    (besides DEFAULT_HOST_NAMES) under which it is reached, e.g. through a tunnel."""
     if not PLOTLY_JS.is_file():
         raise FileNotFoundError(f"plotly's bundled JavaScript is missing at {PLOTLY_JS}; reinstall plotly")
+    for name in host_names:
+        if host_name(name) != name.lower() or ":" in name:
+            raise ValueError(f"host name {name!r}: expected a DNS name or IP address, without port or scheme")
+    names = tuple(dict.fromkeys(DEFAULT_HOST_NAMES + tuple(n.lower() for n in host_names)))
     app = FastAPI(title="drilltwin RTOC dashboard", docs_url=None, redoc_url=None)
+    app.add_middleware(HostGuard, names=names)
 
     @app.exception_handler(RequestValidationError)
     async def invalid_request(request: Request, exc: RequestValidationError) -> JSONResponse:
@@ -135,11 +194,19 @@ def create_app(hub: TwinHub, auth: Authenticator) -> FastAPI:
         return JSONResponse({"detail": [{"loc": list(e["loc"]), "msg": e["msg"], "type": e["type"]}
                                         for e in exc.errors()]}, status_code=422)
 
-    def refuse(request: Request | WebSocket, action: str, reason: str, claimed: str | None = None) -> HTTPException:
-        client = request.client.host if request.client else "unknown"
+    def client_of(request: Request | WebSocket) -> str:
+        return request.client.host if request.client else "unknown"
+
+    def refuse(request: Request | WebSocket, action: str, reason: str, claimed: str | None = None,
+               retry_after_s: float | None = None) -> HTTPException:
+        """401 (429 with Retry-After [s] if given), logged and audited."""
+        client = client_of(request)
         log.warning("refused %s %s from %s: %s", action, request.url.path, client, reason)
-        hub.audit(action, claimed, False, "unauthorized", [reason], request={"path": request.url.path, "client": client})
-        return HTTPException(401, reason, headers={"WWW-Authenticate": "Bearer"})
+        status = "unauthorized" if retry_after_s is None else "rate-limited"
+        hub.audit(action, claimed, False, status, [reason], request={"path": request.url.path, "client": client})
+        if retry_after_s is None:
+            return HTTPException(401, reason, headers={"WWW-Authenticate": "Bearer"})
+        return HTTPException(429, reason, headers={"Retry-After": str(math.ceil(retry_after_s))})
 
     def user_of(request: Request | WebSocket, token: str | None, action: str) -> str:
         user = auth.user(token)
@@ -155,7 +222,9 @@ def create_app(hub: TwinHub, auth: Authenticator) -> FastAPI:
 
     def viewer(action: str) -> Callable[[Request], str | None]:
         def dependency(request: Request) -> str | None:
-            return None if auth.config.anonymous_read else user_of(request, bearer_token(request), action)
+            token = bearer_token(request)
+            user = auth.user(token)
+            return user if user is not None or auth.config.anonymous_read else user_of(request, token, action)
         return dependency
 
     def rows(fetch: Callable[[str, list[str], float], History], channels: str, span: float,
@@ -206,29 +275,40 @@ def create_app(hub: TwinHub, auth: Authenticator) -> FastAPI:
         return {"tracks": {name: c.to_dict() for name, c in TRACKS.items()}}
 
     @app.get("/api/snapshot")
-    def snapshot(well: str | None = None, _: str | None = Depends(viewer("snapshot"))) -> JSONResponse:
+    def snapshot(well: str | None = None, user: str | None = Depends(viewer("snapshot"))) -> JSONResponse:
         try:
-            return JSONResponse(hub.snapshot(well))
+            return JSONResponse(visible(hub.snapshot(well), user))
         except KeyError as exc:
             raise HTTPException(404, exc.args[0]) from None
 
     @app.get("/api/history")
-    def history(channels: str, seconds: float = Query(DEFAULT_SECONDS, gt=0), well: str | None = None,
+    def history(channels: str, seconds: float = Query(DEFAULT_SECONDS, gt=0, allow_inf_nan=False),
+                well: str | None = None,
                 _: str | None = Depends(viewer("history"))) -> JSONResponse:
         return rows(hub.history, channels, seconds, well)
 
     @app.get("/api/depth_history")
-    def depth_history(channels: str, metres: float = Query(DEFAULT_METRES, gt=0), well: str | None = None,
+    def depth_history(channels: str, metres: float = Query(DEFAULT_METRES, gt=0, allow_inf_nan=False),
+                      well: str | None = None,
                       _: str | None = Depends(viewer("depth_history"))) -> JSONResponse:
         return rows(hub.depth_history, channels, metres, well)
 
     # --- log-in (sync: scrypt runs in the thread pool, off the event loop) ---------------------
+    @app.get("/api/session")
+    def session_of(request: Request) -> dict:
+        return {"user": auth.user(bearer_token(request)), "anonymous_read": auth.config.anonymous_read}
+
     @app.post("/api/login")
     def login(body: Credentials, request: Request) -> dict:
-        session = auth.login(body.username, body.password)
+        try:
+            session = auth.login(body.username, body.password, client_of(request))
+        except RateLimited as exc:
+            raise refuse(request, "login", f"{exc} (per user name and per client address)", body.username,
+                         exc.retry_after_s) from None
         if session is None:
             raise refuse(request, "login", "wrong user name or password", body.username)
-        hub.audit("login", session.user, True, "accepted", [], request={"path": request.url.path})
+        hub.audit("login", session.user, True, "accepted", [], request={"path": request.url.path,
+                                                                        "client": client_of(request)})
         return {"token": session.token, "user": session.user, "ttl_s": session.ttl_s}
 
     @app.post("/api/logout")
@@ -265,14 +345,24 @@ def create_app(hub: TwinHub, auth: Authenticator) -> FastAPI:
             past = hub.history(well, tracks, seconds).to_dict(), hub.depth_history(well, tracks, metres).to_dict()
         except KeyError:  # no such well yet, or none with data: the page waits for its first frames
             well, past = hello.get("well"), (None, None)
-        return {"type": "hello", "user": user, "well": well, "snapshot": hub.snapshot(),
+        return {"type": "hello", "user": user, "well": well, "snapshot": visible(hub.snapshot(), user),
                 "history": past[0], "depth_history": past[1]}
 
     async def session(ws: WebSocket) -> None:
         try:
-            hello = await asyncio.wait_for(ws.receive_json(), HELLO_TIMEOUT_S)
-        except (TimeoutError, ValueError):
+            message = await asyncio.wait_for(ws.receive(), HELLO_TIMEOUT_S)
+        except TimeoutError:
             await _close(ws, 1008, "expected a hello message")
+            return
+        if message["type"] == "websocket.disconnect":
+            return
+        if message.get("text") is None:
+            await _close(ws, 1008, "expected a hello message as JSON text, got binary data")
+            return
+        try:
+            hello = json.loads(message["text"])
+        except (ValueError, RecursionError):
+            await _close(ws, 1008, "expected a hello message as JSON text")
             return
         hello = hello if isinstance(hello, dict) else {}
         token = hello.get("token") if isinstance(hello.get("token"), str) else None
@@ -292,7 +382,7 @@ def create_app(hub: TwinHub, auth: Authenticator) -> FastAPI:
                 await _close(ws, 1008, "bad hello")
                 return
             await ws.send_text(first)
-            await _stream(ws, queue)
+            await _stream(ws, queue, lambda: user is None or auth.user(token) is not None, user is not None)
         finally:
             hub.unsubscribe(queue)
 
@@ -314,13 +404,29 @@ async def _close(ws: WebSocket, code: int, reason: str) -> None:
         pass
 
 
-async def _stream(ws: WebSocket, queue: UpdateQueue) -> None:
-    """Push the queue's messages in batches, at most one every PUSH_INTERVAL_S, until the client goes."""
+def visible(snapshot: dict, user: str | None) -> dict:
+    """The snapshot as `user` may see it: an anonymous viewer (None) gets no audit events."""
+    return snapshot if user is not None else snapshot | {"audit": []}
+
+
+async def _stream(ws: WebSocket, queue: UpdateQueue, allowed: Callable[[], bool], audit: bool) -> None:
+    """Push the queue's messages in batches, at most one every PUSH_INTERVAL_S, until the client
+    goes, or close with 4401 once allowed() is false (checked every RECHECK_S at least);
+    audit: whether audit events are pushed."""
     async def push() -> None:
         while True:
-            batch = [await queue.get()]
+            try:
+                batch = [await asyncio.wait_for(queue.get(), RECHECK_S)]
+            except TimeoutError:
+                batch = []
+            if not allowed():
+                await _close(ws, 4401, "the token is unknown or has expired: log in again")
+                return
             while not queue.empty():
                 batch.append(queue.get_nowait())
+            batch = [m for m in batch if audit or m["type"] != "audit"]
+            if not batch:
+                continue
             await ws.send_text(_dumps({"type": "batch", "messages": coalesce(batch)}))
             await asyncio.sleep(PUSH_INTERVAL_S)
 

@@ -1,9 +1,13 @@
 """Dashboard log-in: users with salted scrypt password hashes, random expiring bearer tokens.
 
-    config = AuthConfig(users={"driller": hash_password("...")}, anonymous_read=True)
+    config = AuthConfig(users={"driller": hash_password("...")})
     auth = Authenticator(config)
-    session = auth.login("driller", "...")     # None when the name or password is wrong
+    session = auth.login("driller", "...", client="127.0.0.1")   # None when the name or password is wrong
     auth.user(session.token)                    # "driller", until token_ttl_s has passed
+
+Log-ins are rate-limited by a token bucket per client address and per configured user name:
+login_burst tries at once, then one more every login_refill_s; a try with an empty bucket,
+the right password included, raises RateLimited (how long to wait) without checking it.
 
 A stored hash reads "scrypt$<n>$<r>$<p>$<salt>$<key>" (salt and key in base64; hashlib.scrypt,
 RFC 7914). Tokens are 32 random bytes from `secrets`, kept only as their SHA-256. Print a
@@ -17,6 +21,7 @@ import binascii
 import getpass
 import hashlib
 import hmac
+import math
 import secrets
 import threading
 import time
@@ -76,14 +81,18 @@ def verify_password(password: str, stored: str) -> bool:
 
 
 class AuthConfig(BaseModel):
-    """users: user name → stored hash; anonymous_read: viewing without logging in (acting
-    always needs a log-in); token_ttl_s: how long a token is valid after log-in [s]."""
+    """users: user name → stored hash; anonymous_read: viewing without logging in, an explicit
+    opt-in (acting always needs a log-in); token_ttl_s: how long a token is valid after log-in
+    [s]; login_burst: failed log-ins allowed at once per client address and per user name;
+    login_refill_s: then one more try per this many seconds [s]."""
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
     users: dict[str, str] = Field(default_factory=dict)
-    anonymous_read: bool = True
+    anonymous_read: bool = False
     token_ttl_s: float = Field(8 * 3600.0, gt=0, le=7 * 24 * 3600.0, allow_inf_nan=False)
+    login_burst: int = Field(5, ge=1, le=1000)
+    login_refill_s: float = Field(12.0, gt=0, le=3600.0, allow_inf_nan=False)
 
     @field_validator("users")
     @classmethod
@@ -107,6 +116,18 @@ class Session:
     ttl_s: float
 
 
+class RateLimited(Exception):
+    """Too many failed log-ins: retry_after_s [s] until the next try is let through."""
+
+    def __init__(self, retry_after_s: float):
+        super().__init__(f"too many failed log-ins: try again in {math.ceil(retry_after_s)} s")
+        self.retry_after_s = retry_after_s
+
+
+_MAX_BUCKETS = 1024
+"""Buckets kept before the full ones (nobody failed lately) are dropped."""
+
+
 def _digest(token: str) -> str:
     return hashlib.sha256(token.encode("utf-8")).hexdigest()
 
@@ -119,20 +140,49 @@ class Authenticator:
         self.config, self._clock = config, clock
         self._lock = threading.Lock()
         self._sessions: dict[str, tuple[str, float]] = {}
+        self._buckets: dict[tuple[str, str], tuple[float, float]] = {}   # key → (tries left, when)
         # unknown users cost a hash too, at the cost of the configured ones
         n, r, p = parse_hash(next(iter(config.users.values())))[:3] if config.users else (SCRYPT_N, SCRYPT_R, SCRYPT_P)
         self._decoy = hash_password(secrets.token_hex(16), n=n, r=r, p=p)
 
-    def login(self, username: str, password: str) -> Session | None:
-        """A new session, or None for an unknown user or a wrong password (same cost either way)."""
+    def login(self, username: str, password: str, client: str = "unknown") -> Session | None:
+        """A new session, or None for an unknown user or a wrong password (same cost either way);
+        RateLimited when `client` (its address) or `username` has failed too often lately."""
         stored = self.config.users.get(username)
+        keys = [("client", client)] + ([("user", username)] if stored is not None else [])
+        self._take(keys)
         matches = verify_password(password, self._decoy if stored is None else stored)
         if stored is None or not matches:
             return None
+        self._refund(keys)
         token = secrets.token_urlsafe(32)
         with self._lock:
             self._sessions[_digest(token)] = (username, self._clock() + self.config.token_ttl_s)
         return Session(token, username, self.config.token_ttl_s)
+
+    def _level(self, key: tuple[str, str], now: float) -> float:
+        tries, then = self._buckets.get(key, (self.config.login_burst, now))
+        return min(self.config.login_burst, tries + (now - then) / self.config.login_refill_s)
+
+    def _take(self, keys: list[tuple[str, str]]) -> None:
+        """Take a try from each bucket up front (parallel tries cannot overdraw), or RateLimited."""
+        now = self._clock()
+        with self._lock:
+            levels = [self._level(key, now) for key in keys]
+            if min(levels) < 1:
+                raise RateLimited(max((1 - level) * self.config.login_refill_s for level in levels))
+            for key, level in zip(keys, levels):
+                self._buckets[key] = (level - 1, now)
+            if len(self._buckets) > _MAX_BUCKETS:
+                for key in [k for k in self._buckets if self._level(k, now) >= self.config.login_burst]:
+                    del self._buckets[key]
+
+    def _refund(self, keys: list[tuple[str, str]]) -> None:
+        """Give back the tries of a successful log-in."""
+        now = self._clock()
+        with self._lock:
+            for key in keys:
+                self._buckets[key] = (min(self.config.login_burst, self._level(key, now) + 1), now)
 
     def user(self, token: str | None) -> str | None:
         """The user of a live token; None for no token, an unknown one or an expired one."""

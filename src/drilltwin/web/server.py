@@ -1,11 +1,18 @@
 """The dashboard's HTTP server: uvicorn in the caller's event loop, on a loopback socket bound
-at construction (so that a taken port is a clear error at once); signals are left to the caller."""
+at construction (so that a taken port is a clear error at once); signals are left to the caller.
+
+Every client of a loopback socket is on 127.0.0.1, so X-Forwarded-For and X-Forwarded-Proto are
+not trusted (uvicorn trusts them from loopback by default): a client would choose the address
+that log-in rate limits and the audit log count. Websocket messages are capped at WS_MAX_BYTES."""
 
 from __future__ import annotations
 
 import asyncio
 import contextlib
 import socket
+
+WS_MAX_BYTES = 2 ** 20
+"""Largest websocket message accepted [bytes]: the page sends one hello of a few hundred."""
 
 
 class WebServer:
@@ -28,7 +35,8 @@ class WebServer:
             raise ValueError(f"port = {port}: cannot listen on 127.0.0.1:{port} ({exc.strerror}); choose another "
                              "port (0: a free one)") from exc
         self.url = f"http://127.0.0.1:{self.sock.getsockname()[1]}"
-        self.server = Server(uvicorn.Config(app, log_level="warning", lifespan="off", timeout_graceful_shutdown=2))
+        self.server = Server(uvicorn.Config(app, log_level="warning", lifespan="off", timeout_graceful_shutdown=2,
+                                            proxy_headers=False, ws_max_size=WS_MAX_BYTES, server_header=False))
         self.task: asyncio.Task | None = None
 
     async def start(self) -> str:

@@ -1,5 +1,7 @@
 // drilltwin RTOC dashboard. The API is SI; this page converts to driller units for display.
 // Data arrive over the websocket /ws (hello with history, then batches of updates); no polling.
+// Reads need a log-in unless the server allows anonymous viewing: every request sends the
+// session's bearer token (a fetch's Authorization header, the websocket's hello).
 "use strict";
 
 (() => {
@@ -13,6 +15,7 @@
 
   const ui = {
     forceUnit: localStorage.getItem("drilltwin.forceUnit") || "t",
+    scales: storedScales(),   // track → "fixed" | "auto": the driller's choice per track (default: fixed)
     windowS: 600,
     well: new URLSearchParams(location.search).get("well"),
   };
@@ -39,13 +42,18 @@
     return t.unit === "N" ? FORCE_UNITS[ui.forceUnit] : {factor: t.display_factor, unit: t.display_unit};
   }
   // The track registry (GET /api/tracks), read once before the websocket opens: false when it
-  // needs a log-in.
+  // needs a log-in (GET /api/session, never refused, says so without a failing read).
   async function loadTracks() {
     const headers = session.token ? {Authorization: `Bearer ${session.token}`} : {};
+    const access = await fetch("/api/session", {headers});
+    if (!access.ok) throw new Error(`GET /api/session: HTTP ${access.status}`);
+    const {user, anonymous_read: anonymous} = await access.json();
+    if (user === null && !anonymous) return false;
     const response = await fetch("/api/tracks", {headers});
     if (response.status === 401) return false;
     if (!response.ok) throw new Error(`GET /api/tracks: HTTP ${response.status}`);
     data.tracks = (await response.json()).tracks;
+    renderScaleControls();
     return true;
   }
   const scaled = (track, values) => { const f = display(track).factor; return values.map(v => (v === null ? null : v * f)); };
@@ -86,25 +94,64 @@
   }
 
   // --- tracks (mud-log style: value across, time or depth down) ----------------------------------
-  const TIME_TRACKS = [
-    {title: "WOB", unitOf: "wob", traces: [["wob", "WOB", "#4fc3f7"], ["wob_setpoint", "set point", "#ffffff", "dash"]]},
-    {title: "Rotary speed", unitOf: "rotary_speed", traces: [["rotary_speed", "surface", "#81c784"],
+  // The logs' panels; a panel's scale is its unitOf track's.
+  const P = {
+    wob: {title: "WOB", unitOf: "wob", traces: [["wob", "WOB", "#4fc3f7"], ["wob_setpoint", "set point", "#ffffff", "dash"]]},
+    speed: {title: "Rotary speed", unitOf: "rotary_speed", traces: [["rotary_speed", "surface", "#81c784"],
       ["rotary_speed_setpoint", "set point", "#ffffff", "dash"], ["bit_speed", "bit", "#ffb74d"]]},
-    {title: "Torque", unitOf: "surface_torque", traces: [["surface_torque", "torque", "#ba68c8"]]},
-    {title: "ROP", unitOf: "rop", traces: [["rop", "ROP", "#fff176"]]},
-    {title: "SPP", unitOf: "standpipe_pressure", traces: [["standpipe_pressure", "SPP", "#4db6ac"]]},
-    {title: "Hook load", unitOf: "hook_load", traces: [["hook_load", "hook load", "#90a4ae"]]},
-    {title: "MSE, ε", unitOf: "mse", traces: [["epsilon_low", "ε low", "rgba(239,125,34,0.5)", "band"],
+    torque: {title: "Torque", unitOf: "surface_torque", traces: [["surface_torque", "torque", "#ba68c8"]]},
+    rop: {title: "ROP", unitOf: "rop", traces: [["rop", "ROP", "#fff176"]]},
+    spp: {title: "SPP", unitOf: "standpipe_pressure", traces: [["standpipe_pressure", "SPP", "#4db6ac"]]},
+    flow: {title: "Flow in/out", unitOf: "flow_in", traces: [["flow_in", "flow in", "#4fc3f7"],
+      ["flow_out", "flow out", "#ff8a65", "dash"]]},
+    pits: {title: "Pit gain", unitOf: "pit_gain", traces: [["pit_gain", "pit gain", "#aed581"]]},
+    hook: {title: "Hook load", unitOf: "hook_load", traces: [["hook_load", "hook load", "#90a4ae"]]},
+    energy: {title: "MSE, ε", unitOf: "mse", traces: [["epsilon_low", "ε low", "rgba(239,125,34,0.5)", "band"],
       ["epsilon_high", "ε band", "rgba(239,125,34,0.5)", "band"], ["mse", "MSE", "#e57373"],
       ["hmse", "HMSE", "#f06292", "dot"], ["epsilon", "ε", "#ef7d22"]]},
-    {title: "MSI", unitOf: "msi", traces: [["msi", "MSI", "#a1887f"]]},
-    {title: "Pressure window", unitOf: "ecd", traces: [["pore_density", "pore", "#64b5f6"],
+    msi: {title: "MSI", unitOf: "msi", traces: [["msi", "MSI", "#a1887f"]]},
+    window: {title: "Pressure window", unitOf: "ecd", traces: [["pore_density", "pore", "#64b5f6"],
       ["fracture_density", "fracture", "#e57373"], ["ecd", "ECD", "#ffffff"], ["trip_density", "trip", "#ffb74d", "dot"]]},
-    {title: "Kick vote", unitOf: "kick_score", traces: [["kick_score", "kick vote", "#ff8a65"]]},
-  ];
-  const DEPTH_TRACKS = [TIME_TRACKS[0], TIME_TRACKS[1], TIME_TRACKS[3], TIME_TRACKS[2], TIME_TRACKS[6], TIME_TRACKS[8]];
+    kick: {title: "Kick vote", unitOf: "kick_score", traces: [["kick_score", "kick vote", "#ff8a65"]]},
+  };
+  const TIME_TRACKS = [P.wob, P.speed, P.torque, P.rop, P.spp, P.flow, P.pits, P.hook, P.energy, P.msi, P.window, P.kick];
+  const DEPTH_TRACKS = [P.wob, P.speed, P.rop, P.torque, P.energy, P.window];
   const TRACK_NAMES = [...new Set([...TIME_TRACKS, ...DEPTH_TRACKS].flatMap(t => t.traces.map(tr => tr[0]))
-    .concat(["hole_depth", "bit_depth", "flow_in"]))];
+    .concat(["hole_depth", "bit_depth", "pit_volume"]))];
+
+  // --- scales: the registry's default range of a track (SI), fixed unless the driller unfixes it ---
+  function storedScales() {
+    try { return JSON.parse(localStorage.getItem("drilltwin.scales") || "{}"); } catch { return {}; }
+  }
+  // The panel's fixed range in display units, or null (autoscale: no default, or unfixed).
+  function fixedRange(panel) {
+    const t = data.tracks[panel.unitOf];
+    if (!t || !t.scale || ui.scales[panel.unitOf] === "auto") return null;
+    const f = display(panel.unitOf).factor;
+    return [t.scale[0] * f, t.scale[1] * f];
+  }
+  function toggleScale(track) {
+    ui.scales[track] = ui.scales[track] === "auto" ? "fixed" : "auto";
+    localStorage.setItem("drilltwin.scales", JSON.stringify(ui.scales));
+    renderScaleControls(); markDirty(true);
+  }
+  // One fix/unfix button per panel, above its column of the log.
+  function renderScaleControls() {
+    for (const [id, panels] of [["time-scales", TIME_TRACKS], ["depth-scales", DEPTH_TRACKS]]) {
+      const box = $(id);
+      box.style.gridTemplateColumns = `repeat(${panels.length}, minmax(0, 1fr))`;
+      box.replaceChildren(...panels.map(panel => {
+        const range = fixedRange(panel), unit = display(panel.unitOf).unit, t = data.tracks[panel.unitOf];
+        const button = element("button", {type: "button", class: "scale", "data-track": panel.unitOf, "data-fixed": String(Boolean(range)),
+          title: range ? `${panel.title}: fixed ${sig4(range[0])}–${sig4(range[1])} ${unit}; click to autoscale`
+            : t && t.scale ? `${panel.title}: autoscale; click to fix the scale` : `${panel.title}: autoscale (no default scale)`},
+          range ? "fixed" : "auto");
+        button.disabled = !(t && t.scale);
+        button.addEventListener("click", () => toggleScale(panel.unitOf));
+        return button;
+      }));
+    }
+  }
 
   function tracePanels(panels, series, indexTransform) {
     const y = series.index.map(indexTransform);
@@ -127,14 +174,16 @@
   function panelLayout(panels, yaxis) {
     const n = panels.length, gap = 0.012;
     const layout = {
-      margin: {l: 64, r: 8, t: 58, b: 8}, showlegend: false, hovermode: "closest",
+      margin: {l: 64, r: 8, t: 66, b: 8}, showlegend: false, hovermode: "closest",
       paper_bgcolor: "#1a2129", plot_bgcolor: "#11161c", font: {color: "#dce3ea", size: 11},
       yaxis: Object.assign({gridcolor: "#2c3742", zeroline: false}, yaxis),
     };
     panels.forEach((panel, i) => {
+      const range = fixedRange(panel);
       layout[i ? `xaxis${i + 1}` : "xaxis"] = {
-        domain: [i / n + gap, (i + 1) / n - gap], side: "top", anchor: "y", gridcolor: "#2c3742", zeroline: false, nticks: 4,
-        title: {text: `${panel.title}<br>[${display(panel.unitOf).unit}]`, font: {size: 11}}, tickfont: {size: 10},
+        domain: [i / n + gap, (i + 1) / n - gap], side: "top", anchor: "y", gridcolor: "#2c3742", zeroline: false, nticks: 3,
+        title: {text: `${panel.title.replace(" ", "<br>")}<br>[${display(panel.unitOf).unit}]`, font: {size: 10}}, tickfont: {size: 9},
+        ...(range ? {range, autorange: false} : {autorange: true}),
       };
     });
     return layout;
@@ -144,7 +193,7 @@
   function renderTimeTracks() {
     const series = data.time;
     const last = series.index.length ? series.index[series.index.length - 1] : Date.now() / 1000;
-    const yaxis = {type: "date", range: [last * 1000, (last - ui.windowS) * 1000], title: {text: "time (UTC)"}};
+    const yaxis = {type: "date", range: [last * 1000, (last - ui.windowS) * 1000], title: {text: "rig time (UTC)"}};
     Plotly.react("time-tracks", tracePanels(TIME_TRACKS, series, t => t * 1000), panelLayout(TIME_TRACKS, yaxis), PLOT_CONFIG);
   }
   function renderDepthTracks() {
@@ -196,6 +245,7 @@
   }
   const READOUTS = [["hole_depth", "Hole depth"], ["bit_depth", "Bit depth"], ["wob", "WOB"], ["rotary_speed", "RPM"],
     ["bit_speed", "Bit speed"], ["surface_torque", "Torque"], ["rop", "ROP"], ["standpipe_pressure", "SPP"],
+    ["flow_in", "Flow in"], ["flow_out", "Flow out"], ["pit_volume", "Pit volume"], ["pit_gain", "Pit gain"],
     ["hook_load", "Hook load"], ["mse", "MSE"], ["msi", "MSI"], ["epsilon", "ε"], ["ecd", "ECD"],
     ["pore_density", "Pore"], ["kick_score", "Kick vote"]];
   function renderReadouts() {
@@ -271,15 +321,34 @@
       return `${shown} ${d.unit}${per}`;
     });
   }
+  // Advisories and audit events on one clock, the twin's (rig time, UTC; index.html says so).
   const clock = s => new Date(s * 1000).toISOString().slice(11, 19);
   function renderAdvisories() {
+    renderAlarmBanner();
     $("advisories").replaceChildren(...data.advisories.slice(-50).reverse().map(a => element("li", {"data-severity": a.severity},
       element("div", {class: "meta"}, `${clock(a.time_s)} · ${a.severity} · ${a.code} · certainty ${(a.certainty * 100).toFixed(0)} %`),
       element("div", {}, inPageUnits(a.message)),
       ...(a.why.length ? [element("details", {}, element("summary", {}, "why"), element("ul", {}, ...a.why.map(w => element("li", {}, w))))] : []))));
   }
+  // The newest alarm not yet acknowledged on this page, in a red banner; a new alarm brings it back.
+  const acknowledged = new Set();
+  const alarmKey = a => `${a.time_s}|${a.code}`;
+  function renderAlarmBanner() {
+    const open = data.advisories.filter(a => a.severity === "alarm" && !acknowledged.has(alarmKey(a)));
+    $("alarm-banner").hidden = !open.length;
+    if (!open.length) return;
+    const a = open[open.length - 1], more = open.length > 1 ? ` (and ${open.length - 1} more)` : "";
+    $("alarm-text").textContent = `${clock(a.time_s)} ALARM ${a.code}: ${inPageUnits(a.message)}${more}`;
+  }
+  function acknowledgeAlarms() {
+    for (const a of data.advisories) if (a.severity === "alarm") acknowledged.add(alarmKey(a));
+    renderAlarmBanner();
+  }
+  // An action that did what was asked: accepted, or a disengage that disengaged.
+  const succeeded = r => r.accepted || r.status === "disengaged";
   function renderAudit() {
-    $("audit").replaceChildren(...data.audit.slice(-30).reverse().map(e => element("li", {"data-accepted": String(e.accepted)},
+    $("audit").replaceChildren(...data.audit.slice(-30).reverse().map(e => element("li",
+      {"data-outcome": e.accepted ? "accepted" : succeeded(e) ? "done" : "refused"},
       element("span", {class: "meta"}, `${clock(e.time_s)} ${e.user || "anonymous"} · ${e.action} · ${e.status}`),
       e.reasons.length ? element("div", {}, e.reasons.map(inPageUnits).join("; ")) : "")));
   }
@@ -377,7 +446,13 @@
   // --- connection --------------------------------------------------------------------------------
   function setConnection(state, text) { const el = $("conn"); el.dataset.state = state; el.textContent = text; }
   function showNotice(text) { $("notice").textContent = text; }
-  function waitForLogin() { link.waitingForLogin = true; setConnection("login", "log in to view"); }
+  // A read was refused (401, or the websocket closed with 4401): a held token is dead, so drop
+  // it and show the log-in form; logging in reconnects.
+  function waitForLogin() {
+    if (session.token) setSession(null, null);
+    link.waitingForLogin = true;
+    setConnection("login", "log in to view");
+  }
   function retryLater() {
     const delay = Math.min(3000, 500 * 2 ** link.retry++);
     setConnection("reconnecting", `reconnecting in ${(delay / 1000).toFixed(1)} s`);
@@ -473,8 +548,7 @@
     try { await post("/api/logout", {}); } finally { setSession(null, null); showResult("logged out", "none"); }
   });
   $("engage").addEventListener("click", () => act("Engage", "/api/autodriller/engage", {}));
-  $("disengage").addEventListener("click", () => act("Disengage", "/api/autodriller/disengage", {},
-                                                    p => p.status === "disengaged"));
+  $("disengage").addEventListener("click", () => act("Disengage", "/api/autodriller/disengage", {}, succeeded));
   $("manual").addEventListener("click", () => act("Take over", "/api/autodriller/manual", {}));
   $("setpoint-form").addEventListener("submit", event => {
     event.preventDefault();
@@ -487,8 +561,9 @@
   $("force-unit").addEventListener("change", event => {
     ui.forceUnit = event.target.value;
     localStorage.setItem("drilltwin.forceUnit", ui.forceUnit);
-    renderStabilityMap(); markDirty(true);
+    renderStabilityMap(); renderScaleControls(); markDirty(true);
   });
+  $("alarm-ack").addEventListener("click", acknowledgeAlarms);
   $("window").addEventListener("change", event => { ui.windowS = Number(event.target.value); resync(""); });
   $("well").addEventListener("change", event => {
     ui.well = event.target.value;
@@ -497,6 +572,9 @@
   });
 
   document.addEventListener("visibilitychange", () => markDirty(true));
+  // The logs fill what the header, the alarm banner and the readouts leave: redrawn at a new size.
+  const resized = new ResizeObserver(entries => { for (const e of entries) if (e.target.data) Plotly.Plots.resize(e.target); });
+  for (const id of ["time-tracks", "depth-tracks"]) resized.observe($(id));
   setInterval(renderTick, RENDER_MS.time);
   setSession(session.token, session.user);
   connect();
