@@ -20,6 +20,8 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 from typer.testing import CliRunner
 
+from las_text import las_text
+
 from drilltwin.app import build_case, simulate
 from drilltwin.cli import app
 from drilltwin.config import load_scenario
@@ -122,31 +124,11 @@ def _lab_experiments(tmp):
         plot(getattr(experiments, name)(), tmp / f"{name}.png")
 
 
-LAS = """~VERSION INFORMATION
- VERS.   2.0 : CWLS LOG ASCII STANDARD - VERSION 2.0
- WRAP.   NO  : ONE LINE PER DEPTH STEP
-~WELL INFORMATION
- STRT.M   1000.0 :
- STOP.M   1011.9 :
- STEP.M   0.1 :
- NULL.    -999.25 :
- WELL.    PLOT-1 : WELL
-~CURVE INFORMATION
- DEPT.M   : measured depth
- WOB.KN   : weight on bit
- TORQUE.KN.M : surface torque
- RPM.RPM  : surface rotary speed
- ROP.M/HR : rate of penetration
- BS.MM    : bit size
-~ASCII
-"""
-
-
 def _replay(tmp):
     from drilltwin.twin.replay import run_replay
     rows = [f"{1000 + 0.1 * i:.1f} {100 + (i % 7)} {10 + 0.1 * (i % 5)} 120 {20 + (i % 11)} 215.9" for i in range(120)]
     las = tmp / "plot.las"
-    las.write_text(LAS + "\n".join(rows) + "\n")
+    las.write_text(las_text("PLOT-1", rows))
     run_replay(las, tmp / "replay")
 
 

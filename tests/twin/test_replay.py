@@ -12,6 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from las_text import las_text
+
 from drilltwin.io.store import open_store
 from drilltwin.io.wits0 import parse_lines, read_capture_lines
 from drilltwin.twin.replay import read_recording, run_replay
@@ -28,33 +30,11 @@ def teale(wob_n, torque_nm, omega_rad_s, rop_m_s, diameter_m):
     return wob_n / area + omega_rad_s * torque_nm / (area * rop_m_s)
 
 
-LAS_HEADER = """~VERSION INFORMATION
- VERS.   2.0 : CWLS LOG ASCII STANDARD - VERSION 2.0
- WRAP.   NO  : ONE LINE PER DEPTH STEP
-~WELL INFORMATION
- STRT.M   1000.0 :
- STOP.M   1001.9 :
- STEP.M   0.1 :
- NULL.    -999.25 :
- WELL.    SYNTH-1 : WELL
-~CURVE INFORMATION
- DEPT.M   : measured depth
- WOB.KN   : weight on bit
- TORQUE.KN.M : surface torque
- RPM.RPM  : surface rotary speed
- ROP.M/HR : rate of penetration
- BS.MM    : bit size
-~ASCII
-"""
-
-
-
-
 def write_las(path, row5_rop):
     """20 rows at 0.1 m: WOB 100-119 kN, torque 10 kN·m, 120 rpm, ROP 20-39 m/h except row 5
     (row5_rop, a text cell), bit 215.9 mm."""
     rows = [f"{1000 + 0.1 * i:.1f} {100 + i} 10 120 {row5_rop if i == 5 else 20 + i} 215.9" for i in range(20)]
-    path.write_text(LAS_HEADER + "\n".join(rows) + "\n")
+    path.write_text(las_text("SYNTH-1", rows))
     return path
 
 
