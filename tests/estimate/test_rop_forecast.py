@@ -91,16 +91,39 @@ def test_the_90_percent_interval_covers_88_to_97_percent_of_the_hole_ahead():
     assert 0.88 <= np.mean(covered) <= 0.97
 
 
-def test_sliding_rows_rows_beyond_the_horizon_and_a_new_bit_size_are_flagged():
+def slid_hole(n: int = 3000, slide_every: int = 10) -> tuple[pd.DataFrame, np.ndarray]:
+    """drilled_hole with every `slide_every`-th row a slide: no string rotation, the mud motor
+    drilling at a depth of cut set by the WOB at a motor speed of 150 rpm."""
+    x, y = drilled_hole(n)
+    slides = np.arange(n) % slide_every == 0
+    y = np.where(slides, y / x["rotary_speed"].to_numpy() * 150 * RPM, y)
+    return x.assign(rotary_speed=np.where(slides, 0.0, x["rotary_speed"])), y
+
+
+def test_a_slide_is_forecast_from_the_slides_of_the_fitted_hole_not_as_zero():
+    """A depth log's row without rotation is hole the motor drilled: its ROP is not 0. Fitted on
+    a hole with slides, the forecast of the slides ahead is as good as the rotary rows' (within
+    the 15 % noise) and not flagged."""
+    x, y = slid_hole()
+    model = ROPForecaster().fit(x.iloc[:2400], y[:2400])
+    ahead = slice(2400, 3000)
+    slides = x["rotary_speed"].to_numpy()[ahead] == 0
+    error = np.abs(model.predict(x.iloc[ahead]) / y[ahead] - 1)
+    assert np.median(error[slides]) < 0.2
+    assert not model.extrapolation(x.iloc[ahead]).mask[slides].any()
+
+
+def test_slides_rows_beyond_the_horizon_and_a_new_bit_size_are_flagged():
+    """Slides after a hole drilled rotating only: forecast (> 0, by the rate member) but flagged."""
     x, y = drilled_hole(3000)
     model = ROPForecaster(horizon_m=10.0).fit(x.iloc[:2400], y[:2400])
     ahead = x.iloc[2400:].copy()
     ahead.iloc[:5, ahead.columns.get_loc("rotary_speed")] = 0.0
     flags = model.extrapolation(ahead)
     depth = ahead["hole_depth"].to_numpy()
-    assert flags.mask[:5].all()
+    assert flags.mask[:5].all() and any("slide" in r for r in flags.reasons)
     assert np.array_equal(flags.mask[5:], depth[5:] > x["hole_depth"].iloc[2399] + 10.0)
-    assert np.all(model.predict(ahead)[:5] == 0.0)
+    assert np.all(model.predict(ahead)[:5] > 0.0)
     other_bit = x.iloc[2400:2410].assign(bit_diameter=0.3112)
     assert model.extrapolation(other_bit).mask.all()
     assert any("bit size" in r for r in model.extrapolation(other_bit).reasons)

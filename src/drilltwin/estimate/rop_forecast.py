@@ -26,7 +26,12 @@ with split-conformal prediction intervals.
   weighted forecast ROP there scale the forecast into the interval (the same stretches set the
   weights, so the coverage can fall a little short of the nominal level).
 
-Rows without rotation (sliding) or ROP cannot be fitted; predict gives them 0 and flags them.
+- Slides: a row of a depth log without rotation was drilled by the mud motor alone (the hole
+  deepened), so its ROP is not 0. The depth of cut per string radian means nothing there; the
+  rate member, fitted on every drilled row (slides among them), forecasts it alone. Slides are
+  flagged when the fitted hole had fewer than MIN_SLIDES of them.
+
+Rows without ROP cannot be fitted.
 """
 
 from __future__ import annotations
@@ -48,6 +53,8 @@ INPUTS = ("hole_depth", "wob", "surface_torque", "rotary_speed", "flow_in", "sta
 TRAILED = ("wob", "surface_torque", "rotary_speed", "flow_in", "standpipe_pressure", "gamma_ray")
 TRAILING_M = (10.0, 30.0)
 RANGE_CHANNELS = ("bit_diameter", "wob", "rotary_speed", "surface_torque")
+MIN_SLIDES = 20
+"""Slid rows (no rotation) the fitted hole needs for a forecast of slides not to be flagged."""
 
 
 @dataclass(frozen=True)
@@ -135,9 +142,10 @@ class ROPForecaster(RegressorMixin, BaseEstimator):
     @staticmethod
     def _member_rop(member: Member, model: GradientBoostingRegressor, x: np.ndarray, omega: np.ndarray
                     ) -> np.ndarray:
-        """ROP [m/s] forecast by a fitted member on rows x (0 where omega ≤ 0 [rad/s])."""
-        scale = np.maximum(omega, 0.0) if member.target == "cut" else (omega > 0).astype(float)
-        return np.maximum(model.predict(x), 0.0) * scale
+        """ROP [m/s] forecast by a fitted member on rows x (the depth-of-cut member: 0 where
+        omega ≤ 0 [rad/s])."""
+        rop = np.maximum(model.predict(x), 0.0)
+        return rop * np.maximum(omega, 0.0) if member.target == "cut" else rop
 
     def fit(self, X: pd.DataFrame, y: ArrayLike) -> ROPForecaster:
         """Fit on rows of X (canonical channels, SI, each well's rows by increasing hole depth,
@@ -152,13 +160,18 @@ class ROPForecaster(RegressorMixin, BaseEstimator):
         runs = well_runs(depth)
         features = _features(x)
         omega = x["rotary_speed"].to_numpy(float)
-        keep = (rop > 0) & (omega > 0)
+        drilled = rop > 0
+        keep = drilled & (omega > 0)
         if keep.sum() < 20:
             raise ValueError(f"ROPForecaster.fit: {int(keep.sum())} rows with ROP > 0 and rotation; at least 20 needed")
+        self.models_ = []
+        for m in MEMBERS:
+            use = keep if m.target == "cut" else drilled    # the depth of cut needs rotation; ROP does not
+            self.models_.append(self._booster(m, *(a[use] for a in (features, rop, omega, depth, runs))))
+        self.slides_ = int(np.sum(drilled & (omega <= 0)))
         v, w, z, f, r = rop[keep], omega[keep], depth[keep], features[keep], runs[keep]
-        self.models_ = [self._booster(m, f, v, w, z, r) for m in MEMBERS]
         self.weights_, self.ratio_bounds_ = self._calibrate(f, v, w, z, r)
-        self.fitted_range_ = FittedRange.of(x.loc[keep], rop[keep], tuple(c for c in RANGE_CHANNELS if c in x))
+        self.fitted_range_ = FittedRange.of(x.loc[drilled], rop[drilled], tuple(c for c in RANGE_CHANNELS if c in x))
         self.deepest_m_ = float(z[r == r[-1]].max())
         tail = x.loc[(runs == runs[-1]) & (depth > self.deepest_m_ - max(TRAILING_M))]
         self.tail_ = tail[list(INPUTS)].reset_index(drop=True)
@@ -206,11 +219,14 @@ class ROPForecaster(RegressorMixin, BaseEstimator):
         return x, _features(joined)[len(joined) - len(x):]
 
     def _forecast(self, x: pd.DataFrame, features: np.ndarray) -> np.ndarray:
+        """The members' weighted forecast [m/s]; on slides (no rotation) the rate member's alone."""
         omega = x["rotary_speed"].to_numpy(float)
-        return sum(w * self._member_rop(m, b, features, omega) for m, b, w in zip(MEMBERS, self.models_, self.weights_))
+        members = [self._member_rop(m, b, features, omega) for m, b in zip(MEMBERS, self.models_)]
+        rate = members[[m.target for m in MEMBERS].index("rate")]
+        return np.where(omega > 0, sum(w * f for w, f in zip(self.weights_, members)), rate)
 
     def predict(self, X: pd.DataFrame) -> np.ndarray:
-        """ROP [m/s] of each row of X (0 where the string does not rotate: see extrapolation)."""
+        """ROP [m/s] of each row of X (slides by the rate member alone: see extrapolation)."""
         return self._forecast(*self._prepared(X))
 
     def predict_interval(self, X: pd.DataFrame, level: float = 0.9) -> tuple[np.ndarray, np.ndarray]:
@@ -227,11 +243,15 @@ class ROPForecaster(RegressorMixin, BaseEstimator):
         return rop * low, rop * high
 
     def extrapolation(self, X: pd.DataFrame) -> Extrapolation:
-        """Rows a forecast cannot be trusted on: no rotation, inputs or bit size outside the
-        fitted range, deeper than horizon_m below the fitted hole, or an unbelievable ROP."""
+        """Rows a forecast cannot be trusted on: slides when the fitted hole had fewer than
+        MIN_SLIDES, inputs or bit size outside the fitted range, deeper than horizon_m below the
+        fitted hole, or an unbelievable ROP."""
         x, features = self._prepared(X)
         depth = x["hole_depth"].to_numpy(float)
-        domain = [(x["rotary_speed"].to_numpy(float) <= 0, "no rotation (sliding or off bottom): not forecast"),
+        slides = x["rotary_speed"].to_numpy(float) <= 0
+        domain = [(slides & (self.slides_ < MIN_SLIDES),
+                   f"no rotation (a slide) and {self.slides_} slid rows in the fitted hole: forecast by the rate member "
+                   f"from rotary drilling"),
                   (depth > self.deepest_m_ + self.horizon_m,
                    f"more than {self.horizon_m:g} m below the deepest fitted row ({self.deepest_m_:.1f} m)")]
         return flag_rows(self.fitted_range_, x, self._forecast(x, features), domain)
