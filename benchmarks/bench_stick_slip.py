@@ -3,6 +3,7 @@ lumped torsional chain and a top drive, over strings of 1-6 km, rocks and bit fr
 
     .venv/bin/python benchmarks/bench_stick_slip.py            # full run -> out/bench/stick_slip.json
     .venv/bin/python benchmarks/bench_stick_slip.py --quick    # a few short cases, nothing written
+    .venv/bin/python benchmarks/bench_stick_slip.py --only 11,13,55   # those cases of the grid, nothing written
     .venv/bin/python benchmarks/bench_stick_slip.py --cases 20 --duration 60 --workers 2
 
 Plant (drilltwin.sim.rgd with chain= and top_drive=): the thesis's string with its pipe
@@ -118,6 +119,8 @@ def _scores(result) -> dict[str, float]:
     out["final_speed_rad_s"], out["final_wob_n"] = float(applied[0][-1]), float(applied[1][-1])
     if "observer_resets" in result.policy:
         out["observer_resets"] = int(result.policy["observer_resets"])
+    if "guard_events" in result.policy:  # the NMPC's stick-slip guard: WOB cuts by cause
+        out["guard_events"] = dict(result.policy["guard_events"])
     return out
 
 
@@ -212,31 +215,43 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=FULL_DURATION_S,
                         help=f"simulated seconds per run (default {FULL_DURATION_S:g})")
     parser.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
+    parser.add_argument("--only", type=str, default=None,
+                        help="comma-separated indices of the --cases grid to run (e.g. 11,13,55); nothing is written")
     a = parser.parse_args()
     count, duration = (4, 40.0) if a.quick else (a.cases, a.duration)
     if count is not None and count < 1 or not (math.isfinite(duration) and duration > 0) or a.workers < 1:
         parser.error(f"--cases {count!r}, --duration {duration!r}, --workers {a.workers!r}: need >= 1, > 0 s, >= 1")
     grid = case_grid(count)
+    indices = range(len(grid))
+    if a.only is not None:
+        try:
+            indices = sorted({int(i) for i in a.only.split(",")})
+        except ValueError:
+            parser.error(f"--only {a.only!r}: need comma-separated integer case indices")
+        if not indices or not all(0 <= i < len(grid) for i in indices):
+            parser.error(f"--only {a.only!r}: indices must be in 0..{len(grid) - 1}")
     machine = machine_info(("numpy", "numba", "casadi"))
     t0 = time.perf_counter()
-    jobs = [(i, c, duration) for i, c in enumerate(grid)]
+    jobs = [(i, grid[i], duration) for i in indices]
     with get_context("spawn").Pool(a.workers) as pool:
         cases = []
         for r in pool.imap_unordered(run_case, jobs):
             cases.append(r)
             c = r["case"]
-            status = r.get("error") or " ".join(f"{k} {v['stuck_fraction']:.2f}/{v['mean_rop_m_s'] * 3600:.0f}"
-                                                for k, v in r["controllers"].items())
+            status = r.get("error") or " ".join(
+                f"{k} {v['stuck_fraction']:.2f}/{v['mean_rop_m_s'] * 3600:.0f}"
+                + (f" (guard {sum(v['guard_events'].values())})" if "guard_events" in v else "")
+                for k, v in r["controllers"].items())
             status += "".join(f" {k} FAILED {e}" for k, e in r.get("controller_errors", {}).items())
-            print(f"[{len(cases)}/{len(jobs)}] L {c['length_m']:.0f} ε {c['epsilon_mpa']:.0f} σ {c['sigma_mpa']:.0f} "
-                  f"μ {c['mu']} W {c['wob_n'] / 1e3:.0f} kN Ω {r.get('speed_rad_s', math.nan):.1f}: {status} "
-                  f"({r['wall_s']:.0f} s)", flush=True)
+            print(f"[{len(cases)}/{len(jobs)}] #{r['index']} L {c['length_m']:.0f} ε {c['epsilon_mpa']:.0f} "
+                  f"σ {c['sigma_mpa']:.0f} μ {c['mu']} W {c['wob_n'] / 1e3:.0f} kN "
+                  f"Ω {r.get('speed_rad_s', math.nan):.1f}: {status} ({r['wall_s']:.0f} s)", flush=True)
     cases.sort(key=lambda r: r["index"])
     summary = summarize(cases)
     summary["wall_s"] = time.perf_counter() - t0
     print_summary(summary)
     print(f"wall {summary['wall_s']:.0f} s")
-    full = count == FULL_CASES and duration == FULL_DURATION_S
+    full = count == FULL_CASES and duration == FULL_DURATION_S and a.only is None
     if full:
         config = {"cases": len(grid), "duration_s": duration, "workers": a.workers, "dt_s": DT_S, "kick": KICK,
                   "speed_fraction": SPEED_FRACTION, "speed_floor_rad_s": SPEED_FLOOR}

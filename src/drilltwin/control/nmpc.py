@@ -353,9 +353,18 @@ class OCP:
         q[I_DEPTH] = 0.0
         return np.concatenate([q, u_prev]) / self.sx
 
-    def bounds(self, z0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def bounds(self, z0: np.ndarray, wob_ceiling_n: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds of w with the first state fixed at z0; wob_ceiling_n [N] (a supervisor's,
+        below the rig's maximum) caps every stage's W0, each stage's cap no lower than the
+        WOB the rate limit reaches from z0's last input by then (so the ceiling never makes
+        the plan infeasible, it is approached at the ramp)."""
         lbw, ubw = self._lbw.copy(), self._ubw.copy()
         lbw[:self.nx] = ubw[:self.nx] = z0
+        if wob_ceiling_n is not None:
+            w_prev = z0[self.nq] * self.sx[self.nq]
+            reach = w_prev - self.limits.wob_rate_n_s * self.model.dt_s * np.arange(1, self.n + 1)
+            cap = np.minimum(np.maximum(wob_ceiling_n, reach), self.limits.wob_max_n) / self.su[0]
+            ubw[self.nx:self.n * (self.nx + self.nu):self.nx + self.nu] = cap
         return lbw, ubw
 
     def initial_guess(self, z0: np.ndarray) -> np.ndarray:
@@ -390,7 +399,9 @@ class OCP:
 class NMPC:
     """Receding-horizon auto-driller. `step(q_hat, target_depth_m, rock)` returns a Plan;
     `stats` counts solves and fallbacks; `safe_point` (W0 [N], Ω0 [rad/s]) is where a hold
-    goes (None: hold the last command)."""
+    goes (None: hold the last command); `wob_ceiling_n` [N], a supervisor's WOB cap below the
+    rig's maximum (control.stick_slip_guard; None: the rig's), reaches the plan's bounds and
+    the fallbacks without rebuilding the OCP."""
 
     def __init__(self, model: ControlModel, limits: Limits = Limits(), options: NMPCOptions = NMPCOptions(),
                  weights: Weights = Weights(), u_start: tuple[float, float] | None = None):
@@ -401,6 +412,7 @@ class NMPC:
         self.startup_s = time.perf_counter() - t0
         self.stats = NMPCStats()
         self.safe_point: tuple[float, float] | None = None
+        self.wob_ceiling_n: float | None = None
         self._w: np.ndarray | None = None
         self._lam = None
         self._plan_inputs: np.ndarray | None = None
@@ -505,7 +517,7 @@ class NMPC:
         else:
             guess = ocp.initial_guess(z0)
         guess[:ocp.nx] = z0
-        lbw, ubw = ocp.bounds(z0)
+        lbw, ubw = ocp.bounds(z0, self.wob_ceiling_n)
         res = self.solver.solve(guess, lbw, ubw, p, lam, first=self._w is None)
         if not res.ok and warm:  # the shifted plan is a bad linearisation point: try from the state held
             self.stats.retried += 1
@@ -517,10 +529,17 @@ class NMPC:
         if self._plan_inputs is not None and self._since_plan < len(self._plan_inputs):
             self.stats.shifted += 1
             u = self._plan_inputs[self._since_plan]
-            return self.limits.clip_input(u, self._u_prev, self.model.dt_s), "shifted"
+            return self.limits.clip_input(self._capped(u), self._u_prev, self.model.dt_s), "shifted"
         self.stats.held += 1
         target = self._u_prev if self.safe_point is None else np.asarray(self.safe_point, float)
-        return self.limits.clip_input(target, self._u_prev, self.model.dt_s), "hold"
+        return self.limits.clip_input(self._capped(target), self._u_prev, self.model.dt_s), "hold"
+
+    def _capped(self, u) -> np.ndarray:
+        """u (W0 [N], Ω0 [rad/s]) with W0 at most wob_ceiling_n."""
+        u = np.array(u, float)
+        if self.wob_ceiling_n is not None:
+            u[0] = min(u[0], self.wob_ceiling_n)
+        return u
 
 
 @contextlib.contextmanager

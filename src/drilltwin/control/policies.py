@@ -46,6 +46,7 @@ from .ocp_model import I_DEPTH, ControlModel, Rock
 from .policy import BasePolicy, Proposal, policy_factory, register
 from .static_optimum import DashboardMap
 from .sensors import Reading, RigSensors, SensorSpec, string_weight_in_mud_n
+from .stick_slip_guard import StickSlipGuard
 from .setpoint import InfeasibleSetpoint, SetpointLimits, StabilityTable, optimize_setpoint, stability_table
 
 if TYPE_CHECKING:  # the application layer's case (drilltwin.app.build_case); no import at run time
@@ -238,15 +239,16 @@ class AdvisoryPolicy(BasePolicy):
 class NMPCPolicy(BasePolicy):
     """Policy 4: the NMPC from the observer's estimate toward the current stand's bottom; a new
     stand is added when the estimated bit is within renew_m [m] of it (no stop at connections).
-    It needs a fresh sample every control interval (10 Hz)."""
+    It needs a fresh sample every control interval (10 Hz). guard: a stick-slip supervisor
+    whose WOB ceiling the plan keeps to (control.stick_slip_guard; None: none)."""
 
     name = "nmpc"
     sample_rate_hz = 10.0
 
     def __init__(self, nmpc: NMPC, make_observer: Callable[[np.ndarray], EKF], advice: _Advice, stand_m: float,
-                 renew_m: float = 0.5):
+                 renew_m: float = 0.5, guard: StickSlipGuard | None = None):
         super().__init__()
-        self.nmpc, self._make_observer, self._advice = nmpc, make_observer, advice
+        self.nmpc, self._make_observer, self._advice, self.guard = nmpc, make_observer, advice, guard
         self.stand_m, self.renew_m = stand_m, renew_m
         self._u = np.zeros(2)
         self.target_m = math.nan
@@ -303,6 +305,10 @@ class NMPCPolicy(BasePolicy):
 
     def propose(self, now: float, reading: Reading) -> Proposal:
         q = self._estimate(reading)
+        if self.guard is not None and reading.fresh and reading.t_s > self.guard.last_t_s:  # a repeat: no news
+            self.guard.update(reading.t_s, reading.torque_nm, float(self._u[1]), float(self._u[0]),
+                              self.observer_resets)
+            self.nmpc.wob_ceiling_n = self.guard.ceiling_n
         if self._advice.due(now):
             self.nmpc.safe_point = (self._advice.command.wob_n, self._advice.command.rotary_speed_rad_s)
             self._map_for_the_dashboard()
@@ -335,7 +341,8 @@ class NMPCPolicy(BasePolicy):
 
     def report(self) -> dict:
         return ({"solver": self.nmpc.stats.summary(), "startup_s": self.nmpc.startup_s,
-                 "observer_resets": self.observer_resets} | self._advice.report())
+                 "observer_resets": self.observer_resets} | self._advice.report()
+                | (self.guard.report() if self.guard is not None else {}))
 
     def close(self) -> None:
         self._advice.close()
@@ -520,14 +527,18 @@ def static_policy(setup: Setup):
 
 @register("nmpc")
 def nmpc_policy(setup: Setup) -> NMPCPolicy:
-    """The NMPC auto-driller on its state observer, the static advice as its safe point."""
+    """The NMPC auto-driller on its state observer, the static advice as its safe point, under
+    the stick-slip guard (on the model's string, the NMPC's WOB range, the rig's torque limit,
+    the torque sensor's noise)."""
     model = ControlModel(setup.model.bit, setup.model.string, setup.model.options,
                          dt_s=setup.settings.control_interval_s)
     nmpc = NMPC(model, setup.limits, setup.nmpc_options, setup.nmpc_weights,
                 u_start=(setup.start.wob_n, setup.start.rotary_speed_rad_s))
     n = setup.sensors.noise
     std = (n.wob_n, n.torque_nm, setup.sensors.block_depth_std_m)
-    return NMPCPolicy(nmpc, lambda q0: EKF(model, q0, measurement_std=std), setup.advice(), setup.stand_m)
+    guard = StickSlipGuard(setup.model.string, setup.limits, setup.scenario.rig.max_torque, n.torque_nm)
+    return NMPCPolicy(nmpc, lambda q0: EKF(model, q0, measurement_std=std), setup.advice(), setup.stand_m,
+                      guard=guard)
 
 
 def make_policy(kind: str, setup: Setup, *, scan: DrillOffScan | None = None, progress=None):
